@@ -1,0 +1,9 @@
+"""The one error type that scarp's library code raises.
+
+Its message is written for the user: it names the file or argument at fault
+and says what to do. Only the command-line layer turns it into an exit code.
+"""
+
+
+class ScarpError(Exception):
+    """Bad input or usage that the user can fix; the message says how."""

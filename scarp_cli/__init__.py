@@ -1,0 +1,1 @@
+"""The ``scarp`` command line: thin typer commands over :mod:`scarp`."""

@@ -1,0 +1,246 @@
+"""``scarp`` commands. Each parses its arguments and calls one library function.
+
+Results go to stdout (one JSON object per line with ``--json``); messages
+for people go to stderr. Exit codes: 0 success, 1 some batch items failed,
+2 bad input or usage with nothing written.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from typing import Annotated, Callable, Optional
+
+import typer
+
+from scarp import __version__
+from scarp.errors import ScarpError
+
+app = typer.Typer(
+    name="scarp",
+    help="Point clouds of objects in arbitrary poses: distances, completion and pose.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+EXIT_PARTIAL = 1
+EXIT_BAD_INPUT = 2
+
+FormatOpt = Annotated[Optional[str], typer.Option("--format", help="Format of a '-' (stdin) input: ply, pcd, xyz, csv, npy, ...")]
+SampleOpt = Annotated[Optional[int], typer.Option("--sample", help="Points drawn from a mesh input (default 16384).")]
+SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of mesh sampling.")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object instead of plain text.")]
+WorkersOpt = Annotated[int, typer.Option("--workers", help="Threads for nearest-neighbour queries; -1 uses all cores.")]
+
+
+def _say(message: str) -> None:
+    print(message, file=sys.stderr)
+
+
+def _handle_errors(command: Callable) -> Callable:
+    """Turn ScarpError into a one-line message and exit code 2, Ctrl-C into 130."""
+
+    @functools.wraps(command)
+    def wrapper(*args, **kwargs):
+        try:
+            return command(*args, **kwargs)
+        except ScarpError as error:
+            _say(f"scarp: error: {error}")
+            raise typer.Exit(EXIT_BAD_INPUT) from None
+        except KeyboardInterrupt:
+            _say("scarp: interrupted")
+            raise typer.Exit(130) from None
+
+    return wrapper
+
+
+def _number(value: float | None) -> str:
+    return "null" if value is None else f"{value:.9g}"
+
+
+def _version(value: bool) -> None:
+    if value:
+        print(f"scarp {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                          help="Print the version and exit.")] = False,
+) -> None:
+    """Point clouds of objects in arbitrary poses: distances, completion and pose."""
+
+
+@app.command("cd")
+@_handle_errors
+def cd_command(
+    a: Annotated[str, typer.Argument(help="First cloud or mesh (X), or '-' for stdin.")],
+    b: Annotated[str, typer.Argument(help="Second cloud or mesh (Y).")],
+    l1: Annotated[bool, typer.Option("--l1", help="CD-L1 = (mean nn(x,Y) + mean nn(y,X)) / 2 instead of CD-L2.")] = False,
+    one_sided: Annotated[bool, typer.Option("--one-sided", help="Only the X->Y term: mean nn(x,Y)^p.")] = False,
+    scale: Annotated[float, typer.Option("--scale", help="Multiply the result, e.g. 1000 for the tables' CDx10^3.")] = 1.0,
+    json_out: JsonOpt = False,
+    format: FormatOpt = None,
+    sample: SampleOpt = None,
+    seed: SeedOpt = 0,
+    workers: WorkersOpt = -1,
+) -> None:
+    """Chamfer distance between A and B (default CD-L2 = mean nn(x,Y)^2 + mean nn(y,X)^2).
+
+    The number is the last line of stdout; its definition goes to stderr.
+    """
+    from scarp.metrics.files import chamfer_files
+
+    result = chamfer_files(a=a, b=b, l1=l1, one_sided=one_sided, scale=scale, format=format, sample=sample,
+                           seed=seed, workers=workers)
+    if json_out:
+        print(json.dumps(result))
+    else:
+        _say(result["definition"])
+        print(_number(result["cd"]))
+
+
+@app.command("emd")
+@_handle_errors
+def emd_command(
+    a: Annotated[str, typer.Argument(help="First cloud or mesh (X), or '-' for stdin.")],
+    b: Annotated[str, typer.Argument(help="Second cloud or mesh (Y), with as many points as A.")],
+    approx: Annotated[bool, typer.Option("--approx", help="Bound EMD by bisection for large clouds; prints the bounds.")] = False,
+    json_out: JsonOpt = False,
+    format: FormatOpt = None,
+    sample: SampleOpt = None,
+    seed: SeedOpt = 0,
+) -> None:
+    """Earth Mover's distance: min over bijections of mean ||x - phi(x)||, exact by assignment.
+
+    A and B must hold the same number of points. Exact up to 16384 points;
+    --approx gives an upper bound with a proven lower bound beside it.
+    """
+    from scarp.metrics.files import emd_files
+
+    result = emd_files(a=a, b=b, approximate=approx, format=format, sample=sample, seed=seed)
+    if json_out:
+        print(json.dumps(result))
+    else:
+        _say(result["definition"])
+        if not result["exact"]:
+            _say(f"approximate: the exact EMD lies in [{result['lower']:.6g}, {result['upper']:.6g}]")
+        print(_number(result["emd"]))
+
+
+@app.command("metrics")
+@_handle_errors
+def metrics_command(
+    a: Annotated[str, typer.Argument(help="First cloud (prediction X), or a folder with --pairs.")],
+    b: Annotated[str, typer.Argument(help="Second cloud (reference Y), or a folder with --pairs.")],
+    pairs: Annotated[bool, typer.Option("--pairs", help="A and B are folders: match files by relative path.")] = False,
+    out: Annotated[Optional[str], typer.Option("--out", help="With --pairs, also write the rows to a .csv or .jsonl file.")] = None,
+    threshold: Annotated[float, typer.Option("--threshold", help="F-score distance tau.")] = 0.01,
+    alpha: Annotated[float, typer.Option("--alpha", help="DCD temperature alpha.")] = 1000.0,
+    n_lambda: Annotated[float, typer.Option("--n-lambda", help="DCD count exponent n_lambda.")] = 1.0,
+    emd: Annotated[str, typer.Option("--emd", help="EMD mode: auto (exact up to 16384 points), exact, approx, skip.")] = "auto",
+    json_out: JsonOpt = False,
+    format: FormatOpt = None,
+    sample: SampleOpt = None,
+    seed: SeedOpt = 0,
+    workers: WorkersOpt = -1,
+) -> None:
+    """All metrics: cd_l2 cd_l1 dcd emd fscore hausdorff (see docs/metrics.md).
+
+    EMD needs equal sizes; otherwise it is null, with a warning.
+    """
+    from scarp.metrics import files
+
+    options = dict(alpha=alpha, n_lambda=n_lambda, threshold=threshold, emd=emd, sample=sample, seed=seed,
+                   workers=workers)
+    if not pairs:
+        if out is not None:
+            raise ScarpError("--out writes the rows of --pairs; for one pair redirect --json instead")
+        row = files.metrics_files(a=a, b=b, format=format, **options)
+        if row["emd"] is None and emd != "skip":
+            _say("scarp: warning: the clouds differ in size, so EMD is null")
+        if json_out:
+            print(json.dumps({k: row[k] for k in files.METRIC_KEYS}))
+        else:
+            for key in files.METRIC_KEYS:
+                print(f"{key:<10} {_number(row[key])}")
+        return
+    raise typer.Exit(_metrics_pairs(files, a, b, out=out, json_out=json_out, options=options))
+
+
+def _metrics_pairs(files, dir_a: str, dir_b: str, *, out: str | None, json_out: bool, options: dict) -> int:
+    from rich.progress import Progress
+
+    from scarp.io.tables import TABLE_FORMATS, write_table
+
+    if out is not None and not out.lower().endswith(tuple("." + k for k in TABLE_FORMATS)):
+        raise ScarpError(f"{out}: --out must end in .csv or .jsonl")
+    pairing = files.match_folders(dir_a, dir_b)
+    for key in pairing.only_a:
+        _say(f"scarp: warning: {key} is only in {dir_a}")
+    for key in pairing.only_b:
+        _say(f"scarp: warning: {key} is only in {dir_b}")
+    if not pairing.pairs:
+        raise ScarpError(f"no files of {dir_a} and {dir_b} share a relative path")
+    keys = ("pair", *files.METRIC_KEYS)
+    if not json_out:
+        print("\t".join(keys))
+    rows = []
+    with Progress(transient=True, console=_stderr_console()) as progress:
+        task = progress.add_task("metrics", total=len(pairing.pairs))
+        for row in files.pair_rows(pairing, **options):
+            rows.append(row)
+            if row["error"]:
+                progress.console.print(f"scarp: error: {row['error']}", markup=False, highlight=False)
+            _print_row(row, keys, json_out)
+            progress.advance(task)
+    mean = files.mean_row(rows)
+    _print_row(mean, keys, json_out)
+    if out is not None:
+        write_table(out, rows + [mean])
+    failed = sum(1 for row in rows if row["error"])
+    if failed or pairing.only_a or pairing.only_b:
+        _say(f"scarp: {failed} of {len(rows)} pairs failed, {len(pairing.only_a) + len(pairing.only_b)} "
+             "files had no partner")
+        return EXIT_PARTIAL
+    return 0
+
+
+def _print_row(row: dict, keys: tuple[str, ...], json_out: bool) -> None:
+    if json_out:
+        print(json.dumps(row), flush=True)
+    else:
+        print("\t".join([row["pair"]] + [_number(row[k]) for k in keys[1:]]), flush=True)
+
+
+def _stderr_console():
+    from rich.console import Console
+
+    return Console(stderr=True)
+
+
+@app.command("info")
+@_handle_errors
+def info_command(json_out: JsonOpt = False) -> None:
+    """Versions, readable formats and threads of this installation."""
+    from scarp.info import system_info
+
+    info = system_info()
+    if json_out:
+        print(json.dumps(info))
+        return
+    print(f"scarp {info['scarp']} on Python {info['python']}")
+    for name, version in info["packages"].items():
+        print(f"  {name:<12} {version or 'not installed'}")
+    print(f"threads: {info['threads']} usable of {info['cpus']} CPUs")
+    print("formats:")
+    for name, entry in info["formats"].items():
+        print(f"  {name:<5} {'read/write' if entry['write'] else 'read'}  {entry['description']}")
+
+
+if __name__ == "__main__":
+    app()
