@@ -198,11 +198,14 @@ def _metrics_pairs(files, dir_a: str, dir_b: str, *, out: str | None, json_out: 
                 progress.console.print(f"scarp: error: {row['error']}", markup=False, highlight=False)
             _print_row(row, keys, json_out)
             progress.advance(task)
+    failed = sum(1 for row in rows if row["error"])
+    if failed == len(rows):
+        _say(f"scarp: error: all {failed} pairs failed; nothing written")
+        return EXIT_BAD_INPUT
     mean = files.mean_row(rows)
     _print_row(mean, keys, json_out)
     if out is not None:
         write_table(out, rows + [mean])
-    failed = sum(1 for row in rows if row["error"])
     if failed or pairing.only_a or pairing.only_b:
         _say(f"scarp: {failed} of {len(rows)} pairs failed, {len(pairing.only_a) + len(pairing.only_b)} "
              "files had no partner")

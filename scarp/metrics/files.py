@@ -14,7 +14,7 @@ from scarp.errors import ScarpError
 from scarp.io import FORMATS, read_points
 from scarp.metrics.chamfer import chamfer_distance
 from scarp.metrics.emd import earth_movers_distance
-from scarp.metrics.report import DEFINITIONS, pair_metrics
+from scarp.metrics.report import DEFINITIONS, EMD_MODES, pair_metrics
 
 METRIC_KEYS = ("cd_l2", "cd_l1", "dcd", "emd", "fscore", "hausdorff")
 
@@ -66,6 +66,8 @@ def metrics_files(*, a: str, b: str, alpha: float = 1000.0, n_lambda: float = 1.
                   emd: str = "auto", format: str | None = None, sample: int | None = None, seed: int = 0,
                   workers: int = -1) -> dict:
     """Every metric between two files; see :func:`scarp.metrics.pair_metrics`."""
+    if emd not in EMD_MODES:
+        raise ScarpError(f"emd must be one of {', '.join(EMD_MODES)}, not {emd!r}")
     x, y = _load_pair(a, b, format=format, sample=sample, seed=seed)
     return pair_metrics(x, y, alpha=alpha, n_lambda=n_lambda, threshold=threshold, emd=emd, workers=workers)
 

@@ -9,6 +9,8 @@ from scarp.metrics.chamfer import chamfer_from, dcd_from, fscore_from, hausdorff
 from scarp.metrics.emd import EXACT_LIMIT, earth_movers_distance
 from scarp.metrics.neighbours import Neighbours
 
+EMD_MODES = ("auto", "exact", "approx", "skip")
+
 DEFINITIONS = {
     "cd_l2": "CD-L2 = mean_x nn(x,Y)^2 + mean_y nn(y,X)^2",
     "cd_l2_one_sided": "CD-L2 one-sided = mean_x nn(x,Y)^2",
@@ -40,8 +42,8 @@ def pair_metrics(x: np.ndarray, y: np.ndarray, *, alpha: float = 1000.0, n_lambd
         dict with ``cd_l2 cd_l1 dcd emd fscore hausdorff`` (``emd`` is None when
         the sizes differ or it was skipped) and ``emd_exact`` (bool or None).
     """
-    if emd not in ("exact", "approx", "auto", "skip"):
-        raise ScarpError(f"emd must be exact, approx, auto or skip, not {emd!r}")
+    if emd not in EMD_MODES:
+        raise ScarpError(f"emd must be one of {', '.join(EMD_MODES)}, not {emd!r}")
     nb = Neighbours.between(x, y, workers=workers)
     row = {
         "cd_l2": chamfer_from(nb, norm=2),
