@@ -63,7 +63,14 @@ def _check_sizes(stream: BinaryIO, name: str) -> None:
     header_end = stream.tell()
     body = stream.seek(0, 2) - header_end
     stream.seek(header_end)
-    need = metadata.points * metadata.build_dtype().itemsize
+    if metadata.points == 0:
+        raise ScarpError(f"{name}: holds zero points")
+    if len(metadata.size) != len(metadata.fields) or len(metadata.count) != len(metadata.fields):
+        raise ScarpError(f"{name}: PCD header lists {len(metadata.fields)} fields but {len(metadata.size)} sizes "
+                         f"and {len(metadata.count)} counts")
+    # Sizes come from the header alone: pypcd4 would build one dtype field per COUNT.
+    row = sum(size * count for size, count in zip(metadata.size, metadata.count))
+    need = metadata.points * row
     if metadata.data == "binary_compressed":
         sizes = stream.read(8)
         if len(sizes) < 8:
@@ -73,12 +80,15 @@ def _check_sizes(stream: BinaryIO, name: str) -> None:
         if uncompressed != need:
             raise ScarpError(f"{name}: PCD header promises {metadata.points} points ({need} bytes) but the "
                              f"compressed body unpacks to {uncompressed} bytes")
+        # LZF expands at most about 90-fold, so a larger claim is corruption, not data.
+        if need > 100 * compressed + 64:
+            raise ScarpError(f"{name}: PCD compressed body of {compressed} bytes cannot unpack to {need} bytes")
         if compressed > body - 8:
             raise ScarpError(f"{name}: PCD compressed body is truncated ({body - 8} of {compressed} bytes)")
     elif metadata.data == "binary" and body < need:
         raise ScarpError(f"{name}: PCD header promises {metadata.points} points ({need} bytes) but the "
                          f"body holds {body} bytes; the file is truncated")
-    elif metadata.data == "ascii" and body < 2 * metadata.points:
+    elif metadata.data == "ascii" and body + 1 < 2 * metadata.points * sum(metadata.count):
         raise ScarpError(f"{name}: PCD header promises {metadata.points} points but the body is too short")
     stream.seek(0)
 

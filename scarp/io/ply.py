@@ -27,6 +27,7 @@ def read_ply(stream: BinaryIO, name: str) -> PointCloud | tuple[np.ndarray, np.n
     """
     from plyfile import PlyData
 
+    _check_counts(stream, name)
     data = PlyData.read(stream)
     names = [element.name for element in data.elements]
     if "vertex" not in names:
@@ -45,6 +46,37 @@ def read_ply(stream: BinaryIO, name: str) -> PointCloud | tuple[np.ndarray, np.n
             colors = np.clip(_stack(vertex, keys), 0, 255).astype(np.uint8)
             break
     return PointCloud(points, normals, colors)
+
+
+_SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, "int16": 2, "uint16": 2,
+          "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4, "double": 8, "float64": 8}
+
+
+def _check_counts(stream: BinaryIO, name: str) -> None:
+    """Refuse element counts the body cannot hold, before a parser allocates for them."""
+    start = stream.tell()
+    head = stream.read(1 << 16)
+    end = head.find(b"end_header")
+    newline = head.find(b"\n", end) if end >= 0 else -1
+    if newline < 0:
+        stream.seek(start)
+        return  # plyfile reports the malformed header
+    body = stream.seek(0, 2) - start - newline - 1
+    stream.seek(start)
+    lines = head[:end].decode("ascii", "replace").splitlines()
+    binary = any(line.startswith("format binary") for line in lines)
+    least, count = 0, 0
+    for line in lines:
+        words = line.split()
+        if words[:1] == ["element"] and len(words) == 3 and words[2].isdigit():
+            count = int(words[2])
+            # An ascii row takes at least a digit and a newline.
+            least += 0 if binary else 2 * count
+        elif words[:1] == ["property"] and binary and len(words) >= 3:
+            least += count * _SIZES.get(words[2] if words[1] == "list" else words[1], 1)
+    if least > body + 1:
+        raise ScarpError(f"{name}: PLY header promises at least {least} bytes of data but the body holds "
+                         f"{body}; the file is truncated")
 
 
 def _stack(vertex: np.ndarray, keys: tuple[str, ...]) -> np.ndarray:
