@@ -35,7 +35,7 @@ CASES = {
     "zero points": ("zero.ply", _ply_ascii(0, []), "zero points"),
     "header promises more (ply)": ("short.ply", _ply_ascii(5, ["1 2 3", "4 5 6"]), "not a valid PLY"),
     "header promises more (pcd)": ("short.pcd", _pcd(5, b"1 2 3\n4 5 6\n"), "promises 5 points"),
-    "truncated binary body (ply)": ("trunc.ply", _ply_binary(POINTS)[:-37], "not a valid PLY"),
+    "truncated binary body (ply)": ("trunc.ply", _ply_binary(POINTS)[:-37], "truncated"),
     "truncated binary body (pcd)": ("trunc.pcd", _pcd(64, POINTS.astype("<f4").tobytes()[:-40], "binary"),
                                     "truncated"),
     "nan coordinates": ("nan.xyz", b"1 2 3\nnan 0 0\n4 5 6\n", "NaN or Inf"),
