@@ -6,7 +6,7 @@
 """
 
 from scarp.io.cloud import PointCloud, check_points
-from scarp.io.formats import DEFAULT_MESH_SAMPLES, FORMATS, format_of, read_bytes, read_points, write_points
+from scarp.io.formats import DEFAULT_MESH_SAMPLES, FORMATS, format_of, read_bytes, read_mesh, read_points, write_points
 
-__all__ = ["DEFAULT_MESH_SAMPLES", "FORMATS", "PointCloud", "check_points", "format_of", "read_bytes", "read_points",
+__all__ = ["DEFAULT_MESH_SAMPLES", "FORMATS", "PointCloud", "check_points", "format_of", "read_bytes", "read_mesh", "read_points",
            "write_points"]

@@ -106,6 +106,40 @@ def read_points(path: str | os.PathLike, *, format: str | None = None, sample: i
         return _parse(stream, fmt, name, sample=sample, seed=seed, min_points=min_points)
 
 
+def read_mesh(path: str | os.PathLike, *, format: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Read a triangle mesh without sampling it.
+
+    Args:
+        path: an OBJ, STL, OFF, GLB file, or a PLY with faces.
+        format: format key; by default the extension.
+
+    Returns:
+        vertices (V, 3) float64 and faces (F, 3) int64.
+    """
+    fmt = format_of(path, format)
+    name = str(path)
+    with _open_input(path, name) as stream:
+        try:
+            result = fmt.read(stream, name)
+        except ScarpError:
+            raise
+        except Exception as error:  # noqa: BLE001 - any parser failure is the file's fault
+            raise ScarpError(f"{name}: not a valid {fmt.name.upper()} mesh ({_first_line(error)})") from None
+    if not isinstance(result, tuple) or len(result[1]) == 0:
+        raise ScarpError(f"{name}: the mesh has no faces")
+    vertices, faces = result
+    if not np.isfinite(vertices).all():
+        raise ScarpError(f"{name}: the mesh has NaN or Inf vertices")
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise ScarpError(f"{name}: faces refer to vertices that do not exist")
+    return np.asarray(vertices, dtype=np.float64), faces
+
+
+def _first_line(error: Exception) -> str:
+    text = str(error).strip()
+    return text.splitlines()[0] if text else type(error).__name__
+
+
 def read_bytes(data: bytes, *, format: str, name: str = "<bytes>", sample: int | None = None, seed: int = 0,
                min_points: int = 1) -> PointCloud:
     """Read a point cloud or mesh from the bytes of a file; see :func:`read_points`.
@@ -130,8 +164,7 @@ def _parse(stream: BinaryIO, fmt: Format, name: str, *, sample: int | None, seed
     except MemoryError:
         raise ScarpError(f"{name}: too large to read into memory") from None
     except Exception as error:  # noqa: BLE001 - any parser failure is the file's fault
-        detail = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-        raise ScarpError(f"{name}: not a valid {fmt.name.upper()} file ({detail})") from None
+        raise ScarpError(f"{name}: not a valid {fmt.name.upper()} file ({_first_line(error)})") from None
     if isinstance(result, tuple):
         vertices, faces = result
         if len(faces) == 0:

@@ -1,0 +1,265 @@
+"""Datasets of partial views: from the procedural generators, or from a folder of meshes.
+
+Everything is deterministic given the seed, whatever the number of workers:
+shape ``i`` has seed ``SeedSequence([seed, i])``, its split follows from that
+seed alone (so splits share no shape), and view ``v`` of it draws from
+``SeedSequence([seed, i, v])``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from scarp import __version__
+from scarp.data.records import SPLITS, write_shard
+from scarp.data.shapes import area_centroid, category, make_shape
+from scarp.data.views import ViewConfig, Viewer
+from scarp.errors import ScarpError
+from scarp.geometry.transforms import apply_pose
+from scarp.io.atomic import atomic_write
+
+SPLIT_FRACTIONS = (0.8, 0.1, 0.1)
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """What a dataset is made of; stored in its ``meta.json``.
+
+    Attributes:
+        category: category key.
+        n: number of samples in all splits together.
+        seed: master seed.
+        views_per_shape: views drawn of each shape.
+        shard_size: samples per shard file.
+        view: how each view is drawn.
+    """
+
+    category: str
+    n: int
+    seed: int = 0
+    views_per_shape: int = 2
+    shard_size: int = 256
+    view: ViewConfig = field(default_factory=ViewConfig)
+
+    def check(self) -> "Recipe":
+        category(self.category)
+        if self.n < 1:
+            raise ScarpError(f"--n must be a positive number of samples, not {self.n}")
+        if self.views_per_shape < 1 or self.shard_size < 1:
+            raise ScarpError("views per shape and shard size must be positive")
+        if self.seed < 0:
+            raise ScarpError(f"--seed must be non-negative, not {self.seed}")
+        self.view.check()
+        return self
+
+
+def shape_seed(seed: int, index: int) -> int:
+    """The seed of shape ``index`` of a dataset with master ``seed``."""
+    return int(np.random.SeedSequence([seed, index]).generate_state(1, np.uint32)[0])
+
+
+def split_of(seed_of_shape: int) -> str:
+    """The split a shape belongs to, from its seed alone."""
+    u = (seed_of_shape % 10_000) / 10_000
+    cumulative = np.cumsum(SPLIT_FRACTIONS)
+    return SPLITS[int(np.searchsorted(cumulative, u, side="right"))]
+
+
+def plan(recipe: Recipe) -> dict[str, list[tuple[int, int]]]:
+    """The (shape index, view index) of every sample, by split, in order."""
+    items: dict[str, list[tuple[int, int]]] = {split: [] for split in SPLITS}
+    for k in range(recipe.n):
+        i, v = divmod(k, recipe.views_per_shape)
+        items[split_of(shape_seed(recipe.seed, i))].append((i, v))
+    return items
+
+
+def _samples(vertices: np.ndarray, faces: np.ndarray, views: Sequence[int], *, seed: int, index: int,
+             config: ViewConfig, name: str, params: str, seed_of_shape: int) -> list[dict]:
+    from scarp.io.mesh import sample_mesh
+
+    viewer = Viewer(vertices, faces, config)
+    out = []
+    for v in views:
+        rng = np.random.default_rng(np.random.SeedSequence([seed, index, v]))
+        full = sample_mesh(vertices, faces, config.n_full, seed=rng.integers(2 ** 32), name=name)
+        cut_source = None
+        if config.method == "halfspace":
+            cut_source = sample_mesh(vertices, faces, 4 * config.n_partial, seed=rng.integers(2 ** 32), name=name)
+        view = viewer.view(rng, cut_source)
+        out.append(dict(
+            partial=view.partial,
+            full=full.astype(np.float32),
+            full_observed=apply_pose(full, view.rotation, view.translation, view.scale).astype(np.float32),
+            rotation=view.rotation, translation=view.translation, scale=np.float64(view.scale),
+            shape_seed=np.int64(seed_of_shape), view_seed=np.int64(v), params=params, category=name,
+        ))
+    return out
+
+
+def _stack(samples: list[dict]) -> dict[str, np.ndarray]:
+    return {key: np.stack([s[key] for s in samples]) if key not in ("params", "category")
+            else np.array([s[key] for s in samples], dtype=str) for key in samples[0]}
+
+
+def _synth_shard(task: tuple) -> int:
+    recipe, split, number, items, folder = task
+    samples = []
+    by_shape: dict[int, list[int]] = {}
+    for i, v in items:
+        by_shape.setdefault(i, []).append(v)
+    for i, views in by_shape.items():
+        seed_i = shape_seed(recipe.seed, i)
+        shape = make_shape(recipe.category, seed_i)
+        samples += _samples(shape.vertices, shape.faces, views, seed=recipe.seed, index=i, config=recipe.view,
+                            name=recipe.category, params=shape.params_json(), seed_of_shape=seed_i)
+    write_shard(Path(folder) / split / f"shard-{number:05d}.npz", _stack(samples))
+    return len(samples)
+
+
+def _prepare(out: str | os.PathLike, overwrite: bool) -> Path:
+    folder = Path(out)
+    if folder.exists() and not folder.is_dir():
+        raise ScarpError(f"{out}: exists and is not a folder")
+    if folder.is_dir() and any(folder.iterdir()):
+        if not overwrite:
+            raise ScarpError(f"{out}: is not empty; pass --overwrite to replace it")
+        shutil.rmtree(folder)
+    try:
+        for split in SPLITS:
+            (folder / split).mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ScarpError(f"{out}: cannot create the dataset folder ({error.strerror})") from None
+    if not os.access(folder, os.W_OK):
+        raise ScarpError(f"{out}: is not writable")
+    return folder
+
+
+def _run(tasks: list[tuple], work: Callable, workers: int, progress: Callable[[int], None] | None) -> None:
+    if workers <= 1:
+        for task in tasks:
+            done = work(task)
+            if progress:
+                progress(done)
+        return
+    import multiprocessing
+
+    # spawn: open3d's thread pools do not survive fork.
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        for done in pool.imap_unordered(work, tasks):
+            if progress:
+                progress(done)
+
+
+def _write_meta(folder: Path, meta: dict) -> None:
+    atomic_write(folder / "meta.json", lambda s: s.write(json.dumps(meta, indent=2, sort_keys=True).encode()))
+
+
+def synthesize(*, recipe: Recipe, out: str | os.PathLike, workers: int = 1, overwrite: bool = False,
+               progress: Callable[[int], None] | None = None) -> dict:
+    """Generate a dataset of procedural shapes and their partial views.
+
+    Args:
+        recipe: what to generate.
+        out: dataset folder (created; must be empty unless ``overwrite``).
+        workers: processes.
+        progress: called with the number of samples of each finished shard.
+
+    Returns:
+        The dataset's ``meta.json`` content.
+    """
+    recipe.check()
+    if workers < 1:
+        raise ScarpError(f"--workers must be at least 1, not {workers}")
+    folder = _prepare(out, overwrite)
+    items = plan(recipe)
+    tasks = [(recipe, split, k // recipe.shard_size, split_items[k:k + recipe.shard_size], str(folder))
+             for split, split_items in items.items() for k in range(0, len(split_items), recipe.shard_size)]
+    _run(tasks, _synth_shard, workers, progress)
+    info = category(recipe.category)
+    meta = dict(format="scarp-records/1", source="synth", scarp=__version__, category=recipe.category,
+                kind=info.kind, symmetry=info.symmetry, counts={s: len(v) for s, v in items.items()},
+                recipe=dict(category=recipe.category, n=recipe.n, seed=recipe.seed,
+                            views_per_shape=recipe.views_per_shape, shard_size=recipe.shard_size,
+                            split_fractions=SPLIT_FRACTIONS, view=recipe.view.to_dict()))
+    _write_meta(folder, meta)
+    return meta
+
+
+UP_AXES = {"z": np.eye(3), "y": np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])}
+
+
+def normalise_mesh(vertices: np.ndarray, faces: np.ndarray, *, up: str = "z") -> np.ndarray:
+    """Bring a mesh to the canonical convention: +z up, centroid at 0, unit max radius.
+
+    Args:
+        vertices: (V, 3) positions in the mesh's own frame.
+        faces: (F, 3) indices.
+        up: the mesh's up axis, ``z`` or ``y`` (y-up meshes are turned so +y becomes +z).
+
+    Returns:
+        (V, 3) canonical vertices. The front (+x) is taken as it is.
+    """
+    if up not in UP_AXES:
+        raise ScarpError(f"--up must be z or y, not {up!r}")
+    vertices = vertices @ UP_AXES[up].T
+    vertices = vertices - area_centroid(vertices, faces)
+    return vertices / np.linalg.norm(vertices, axis=1).max()
+
+
+def _mesh_shard(task: tuple) -> int:
+    files, root, name, up, views, seed, config, split, number, folder, first = task
+    from scarp.io import read_mesh
+
+    samples = []
+    for offset, path in enumerate(files):
+        vertices, faces = read_mesh(path)
+        vertices = normalise_mesh(vertices, faces, up=up)
+        params = json.dumps({"source": Path(path).relative_to(root).as_posix(), "up": up})
+        samples += _samples(vertices, faces, range(views), seed=seed, index=first + offset, config=config,
+                            name=name, params=params, seed_of_shape=first + offset)
+    write_shard(Path(folder) / split / f"shard-{number:05d}.npz", _stack(samples))
+    return len(samples)
+
+
+def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.PathLike, up: str = "z",
+                views: int = 4, seed: int = 0, split: str = "test", view: ViewConfig | None = None,
+                workers: int = 1, overwrite: bool = False, progress: Callable[[int], None] | None = None) -> dict:
+    """Build records from every mesh under a folder (OBJ, STL, OFF, GLB, PLY with faces).
+
+    Each mesh is normalised (:func:`normalise_mesh`) and seen ``views`` times.
+    All records go to one split (``test`` by default: real objects are for
+    evaluation).
+    """
+    info = category(category_name)
+    view = (view or ViewConfig()).check()
+    if views < 1:
+        raise ScarpError(f"--views must be at least 1, not {views}")
+    if split not in SPLITS:
+        raise ScarpError(f"--split must be one of {', '.join(SPLITS)}, not {split!r}")
+    root = Path(folder)
+    if not root.is_dir():
+        raise ScarpError(f"{folder}: is not a folder of meshes")
+    files = sorted(p for p in root.rglob("*") if p.suffix.lower() in (".obj", ".stl", ".off", ".glb", ".ply"))
+    if not files:
+        raise ScarpError(f"{folder}: holds no mesh files (.obj .stl .off .glb .ply)")
+    target = _prepare(out, overwrite)
+    per_shard = max(1, 256 // views)
+    tasks = [(files[k:k + per_shard], root, category_name, up, views, seed, view, split, k // per_shard,
+              str(target), k) for k in range(0, len(files), per_shard)]
+    _run(tasks, _mesh_shard, workers, progress)
+    meta = dict(format="scarp-records/1", source="meshes", scarp=__version__, category=category_name,
+                kind=info.kind, symmetry=info.symmetry,
+                counts={s: (len(files) * views if s == split else 0) for s in SPLITS},
+                recipe=dict(folder=str(folder), files=[p.relative_to(root).as_posix() for p in files], up=up,
+                            views=views, seed=seed, view=view.to_dict()))
+    _write_meta(target, meta)
+    return meta
+
