@@ -95,6 +95,8 @@ def make_shape(name: str, seed: int) -> Shape:
     mesh = trimesh.util.concatenate(parts)
     vertices, faces = np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
     centroid = area_centroid(vertices, faces)
+    # Every generator builds about the mirror plane y = 0; keep it exact (triangulation skews y by ~1e-6).
+    centroid[1] = 0.0
     radius = np.linalg.norm(vertices - centroid, axis=1).max()
     clean = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in params.items()}
     clean = {k: (round(v, 6) if isinstance(v, float) else v) for k, v in clean.items()}
