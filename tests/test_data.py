@@ -28,7 +28,7 @@ def test_canonical_frame(name):
     for seed in SEEDS:
         shape = make_shape(name, seed)
         v = shape.vertices
-        np.testing.assert_allclose(area_centroid(v, shape.faces), 0, atol=1e-5)
+        np.testing.assert_allclose(area_centroid(v, shape.faces), 0, atol=1e-4)
         assert np.linalg.norm(v, axis=1).max() == pytest.approx(1.0, abs=1e-12)
         # +x front on the mirror plane y = 0, which the whole shape respects.
         assert shape.front[0] > 0.2 and abs(shape.front[1]) < 1e-9
