@@ -24,10 +24,13 @@ from scarp.io import write_points
 
 
 
+Y_UP = {"bigym_wine_bottle", "urdfmodels_shampoo"}  # lie along y in their files, as their extents show
+
+
 def _up(category: str, mesh: Path) -> str:
-    """The up axis of a real object, as its MANIFEST states: Quaternius and Kenney are y-up, but the cars."""
+    """The up axis of a real object: Quaternius and Kenney are y-up but the cars (MANIFEST), and :data:`Y_UP`."""
     source = mesh.stem.split("_")[0]
-    return "y" if source in ("quaternius", "kenney") and category != "car" else "z"
+    return "y" if (source in ("quaternius", "kenney") and category != "car") or mesh.stem in Y_UP else "z"
 
 
 def _export(data: dict, k: int, folder: Path, name: str) -> str:
@@ -63,8 +66,8 @@ def main() -> None:
                                 str(real_dir), "--up", up, "--views", "1", "--pose", "tabletop"], check=True)
                 panels.append(_export(load_split(real_dir, "test"), 0, temp, mesh.stem))
                 titles.append(f"real: {mesh.stem}")
-            subprocess.run(["scarp", "render", *panels, "-o", f"{args.out}/data_{name}.png", "--grid", "5", "--titles", ",".join(titles), "--elev", "25", "--azim", "-50"],
-                           check=True)
+            subprocess.run(["scarp", "render", *panels, "-o", f"{args.out}/data_{name}.png", "--grid", "5",
+                            "--titles", ",".join(titles), "--elev", "25", "--azim", "-50"], check=True)
 
 
 if __name__ == "__main__":
