@@ -364,5 +364,69 @@ def render_command(
     _say(f"wrote {output}")
 
 
+@app.command("train")
+@_handle_errors
+def train_command(
+    category: Annotated[str, typer.Option("--category", help="Category of the dataset (checked against it).")],
+    data: Annotated[str, typer.Option("--data", help="Dataset folder made by `scarp data synth`.")],
+    out: Annotated[str, typer.Option("--out", help="Run folder: config, log.jsonl, checkpoint, model.")],
+    max_minutes: Annotated[float, typer.Option("--max-minutes", help="Wall-clock budget of this invocation.")] = 60.0,
+    max_steps: Annotated[int, typer.Option("--max-steps", help="Stop after this many steps in all (0: no limit).")] = 0,
+    resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its checkpoint.")] = False,
+    device: Annotated[str, typer.Option("--device", help="cpu or cuda.")] = "cpu",
+    batch: Annotated[int, typer.Option("--batch", help="Samples per step.")] = 16,
+    lr: Annotated[float, typer.Option("--lr", help="Adam learning rate.")] = 1e-3,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of initialisation and batch order.")] = 0,
+) -> None:
+    """Train SCARP on a dataset: checkpoints every 2 minutes, resumable, one JSON line per logged step."""
+    if device not in ("cpu", "cuda"):
+        raise ScarpError(f"--device must be cpu or cuda, not {device!r}")
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from scarp.train.loop import TrainOptions, train
+
+    options = TrainOptions(batch=batch, lr=lr, max_minutes=max_minutes, max_steps=max_steps, seed=seed,
+                           device=device)
+    columns = (TextColumn("step {task.completed}"), BarColumn(), TimeElapsedColumn(), TextColumn("{task.description}"))
+    with Progress(*columns, console=_stderr_console()) as progress:
+        task = progress.add_task("", total=max_steps or None)
+
+        def report(step: int, row: dict) -> None:
+            text = " ".join(f"{k} {row[k]:.4g}" for k in ("total", "shape", "rotation", "axes", "translation"))
+            progress.update(task, completed=step, description=text)
+
+        result = train(data=data, out=out, category=category, options=options, resume=resume, progress=report)
+    _say(f"step {result['step']}: median z-axis error {result['z_median_deg']:.1f} deg, "
+         f"canonical CD-L2 {result['canonical_cd_l2']:.4g}; model in {out}/model.safetensors")
+
+
+@app.command("eval")
+@_handle_errors
+def eval_command(
+    model: Annotated[str, typer.Option("--model", help="Run folder written by `scarp train`.")],
+    data: Annotated[str, typer.Option("--data", help="Dataset folder.")],
+    split: Annotated[str, typer.Option("--split", help="train, val or test.")] = "test",
+    limit: Annotated[int, typer.Option("--limit", help="Evaluate the first N records only (0: all).")] = 0,
+    json_out: JsonOpt = False,
+) -> None:
+    """Evaluate a trained model beside the partial-input baseline: CD x10^3, EMD x10^2, pose errors, F-score."""
+    from scarp.train.evaluate import METRICS, evaluate
+
+    with _counting_progress(0, "eval") as progress:
+        task = progress.add_task("eval", total=limit or None)
+        summary = evaluate(model=model, data=data, split=split, limit=limit,
+                           progress=lambda k: progress.advance(task, k))
+    if json_out:
+        print(json.dumps(summary))
+        return
+    methods = [m for m in summary if isinstance(summary[m], dict)]
+    print("\t".join(["metric", *methods]))
+    for key in METRICS:
+        for suffix in ("", "_median"):
+            cells = [_number(summary[m].get(key + suffix)) for m in methods]
+            print("\t".join([key + (" (median)" if suffix else " (mean)"), *cells]))
+    _say(f"{summary['samples']} {summary['category']} records of split {summary['split']}")
+
+
 if __name__ == "__main__":
     app()

@@ -1,0 +1,55 @@
+"""SCARP network cost: parameters, inference time at batch 1 and training-step time at batch 16.
+
+Run on demand, not in CI, on an idle machine:
+
+    python benchmarks/bench_model.py [--repeat 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import torch
+
+from scarp.model import Scarp, ScarpConfig, count_parameters
+from scarp.train.losses import scarp_losses
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeat", type=int, default=20)
+    args = parser.parse_args()
+    torch.manual_seed(0)
+    config = ScarpConfig()
+    model = Scarp(config)
+    print(f"parameters {count_parameters(model):,} (pose {count_parameters(model.pose):,}, "
+          f"PointNet++ {count_parameters(model.shape):,}, generator {count_parameters(model.generator):,}); "
+          f"fp32 {4 * count_parameters(model) / 2 ** 20:.1f} MiB; threads {torch.get_num_threads()}")
+    model.eval()
+    x = torch.randn(1, config.input_points, 3)
+    with torch.no_grad():
+        model(x)
+        times = []
+        for _ in range(args.repeat):
+            start = time.perf_counter()
+            model(x)
+            times.append(time.perf_counter() - start)
+    print(f"inference, batch 1: median {1e3 * sorted(times)[len(times) // 2]:.1f} ms")
+    model.train()
+    optimiser = torch.optim.Adam(model.parameters())
+    batch = dict(full=torch.rand(16, model.output_points, 3) - 0.5, rotation=torch.eye(3).expand(16, 3, 3),
+                 translation=torch.zeros(16, 3), scale=torch.ones(16))
+    times = []
+    for _ in range(max(3, args.repeat // 4)):
+        start = time.perf_counter()
+        losses = scarp_losses(model(torch.randn(16, config.input_points, 3)), batch, symmetric=False)
+        optimiser.zero_grad()
+        losses["total"].backward()
+        optimiser.step()
+        times.append(time.perf_counter() - start)
+    print(f"training step, batch 16: median {sorted(times)[len(times) // 2]:.2f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,69 @@
+"""Point-set operations in torch: farthest-point sampling, neighbours, gathering.
+
+All take batched row-vector clouds ``(B, N, 3)``.
+"""
+
+from __future__ import annotations
+
+import torch
+
+
+def farthest_point_sample(points: torch.Tensor, count: int) -> torch.Tensor:
+    """Indices of ``count`` points chosen by farthest-point sampling.
+
+    It starts from the point farthest from the centroid, so the choice
+    commutes with rotations and translations of the input (ties aside).
+
+    Args:
+        points: (B, N, 3).
+        count: M <= N.
+
+    Returns:
+        (B, M) int64 indices.
+    """
+    b, n, _ = points.shape
+    if count > n:
+        raise ValueError(f"cannot sample {count} of {n} points")
+    with torch.no_grad():
+        centred = points - points.mean(dim=1, keepdim=True)
+        chosen = torch.empty(b, count, dtype=torch.long, device=points.device)
+        current = centred.norm(dim=-1).argmax(dim=1)
+        nearest = torch.full((b, n), float("inf"), dtype=points.dtype, device=points.device)
+        rows = torch.arange(b, device=points.device)
+        for k in range(count):
+            chosen[:, k] = current
+            distance = (points - points[rows, current][:, None, :]).square().sum(-1)
+            nearest = torch.minimum(nearest, distance)
+            current = nearest.argmax(dim=1)
+    return chosen
+
+
+def gather(values: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
+    """Rows of ``values`` (B, N, C) picked by ``index`` (B, ...) → (B, ..., C)."""
+    b = values.shape[0]
+    flat = index.reshape(b, -1)
+    picked = torch.gather(values, 1, flat[..., None].expand(-1, -1, values.shape[-1]))
+    return picked.reshape(*index.shape, values.shape[-1])
+
+
+def knn(query: torch.Tensor, points: torch.Tensor, k: int) -> torch.Tensor:
+    """Indices (B, M, k) of the k nearest ``points`` (B, N, 3) of each ``query`` (B, M, 3)."""
+    distance = torch.cdist(query, points)
+    return distance.topk(min(k, points.shape[1]), dim=-1, largest=False).indices
+
+
+def ball_query(query: torch.Tensor, points: torch.Tensor, radius: float, k: int) -> torch.Tensor:
+    """Up to k neighbours within ``radius``, nearest first; missing ones repeat the nearest.
+
+    Args:
+        query: (B, M, 3).
+        points: (B, N, 3).
+
+    Returns:
+        (B, M, k) int64 indices; deterministic.
+    """
+    distance = torch.cdist(query, points)
+    found = distance.topk(min(k, points.shape[1]), dim=-1, largest=False)
+    index = found.indices
+    outside = found.values > radius
+    return torch.where(outside, index[..., :1].expand_as(index), index)

@@ -1,0 +1,153 @@
+"""The rotation-equivariant pose branch: a tensor field network built on e3nn.
+
+Input points are centred on their mean and divided by their RMS radius, so
+every output is exactly invariant to translation and equivariant to
+rotation and uniform scale. Three point-convolution levels with
+spherical-harmonic filters (l <= 2) over k-nearest neighbourhoods work on
+farthest-point samples of the previous level. Attention pooling (a softmax
+over points of invariant scores) gives global invariant and equivariant
+features, and the heads map them to a pose:
+
+* up axis: the top eigenvector of the symmetric matrix of a pooled l = 2
+  feature (an axis line), its sign from a pooled vector;
+* front axis: a second pooled vector, made orthogonal to up (Gram-Schmidt);
+* translation: a pooled vector; scale: an invariant scalar.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from scarp.model.ops import farthest_point_sample, gather, knn
+
+
+class PointConvolution(nn.Module):
+    """One equivariant convolution from source points to target points.
+
+    ``f_out(t) = Gate(mean_{s in kNN(t)} TP(f(s), Y(s - t); w(|s - t|)))``,
+    with spherical harmonics Y up to ``lmax`` and radial weights w from an MLP
+    of a smooth radial basis.
+    """
+
+    def __init__(self, irreps_in: str, irreps_out: str, lmax: int = 2, basis: int = 8):
+        super().__init__()
+        from e3nn import o3
+        from e3nn.nn import FullyConnectedNet, Gate
+
+        irreps_out = o3.Irreps(irreps_out)
+        scalars = o3.Irreps([(m, ir) for m, ir in irreps_out if ir.l == 0])
+        gated = o3.Irreps([(m, ir) for m, ir in irreps_out if ir.l > 0])
+        gates = o3.Irreps(f"{gated.num_irreps}x0e")
+        self.gate = Gate(scalars, [torch.nn.functional.silu], gates, [torch.sigmoid], gated)
+        self.irreps_sh = o3.Irreps.spherical_harmonics(lmax)
+        self.tp = o3.FullyConnectedTensorProduct(irreps_in, self.irreps_sh, self.gate.irreps_in,
+                                                 shared_weights=False)
+        self.radial = FullyConnectedNet([basis, 32, self.tp.weight_numel], torch.nn.functional.silu)
+        self.basis = basis
+        self.irreps_out = self.gate.irreps_out
+
+    def forward(self, features: torch.Tensor, source: torch.Tensor, target: torch.Tensor,
+                neighbours: torch.Tensor) -> torch.Tensor:
+        """
+        Args:
+            features: (B, N, irreps_in.dim) at the source points.
+            source: (B, N, 3) source positions.
+            target: (B, M, 3) target positions.
+            neighbours: (B, M, k) source indices of each target.
+
+        Returns:
+            (B, M, irreps_out.dim).
+        """
+        from e3nn import o3
+        from e3nn.math import soft_one_hot_linspace
+
+        edge = gather(source, neighbours) - target[:, :, None, :]
+        length = edge.norm(dim=-1)
+        reach = length.amax(dim=-1, keepdim=True).clamp_min(1e-9)
+        # Unit vectors by hand: a zero edge (a point and itself) then has Y_l = 0 for l > 0.
+        unit = edge / length[..., None].clamp_min(1e-9)
+        sh = o3.spherical_harmonics(self.irreps_sh, unit, normalize=False, normalization="component")
+        radial = soft_one_hot_linspace(length / reach, 0.0, 1.0, self.basis, basis="smooth_finite", cutoff=False)
+        messages = self.tp(gather(features, neighbours), sh, self.radial(radial))
+        return self.gate(messages.mean(dim=2))
+
+
+class PoseEncoder(nn.Module):
+    """Equivariant pose features of a partial cloud.
+
+    Args:
+        widths: multiplicities ``(scalars, vectors, l2)`` of each level's features.
+        levels: point counts of the levels, e.g. (256, 64, 16).
+        k: neighbours per point.
+        code: size of the invariant shape code.
+    """
+
+    def __init__(self, widths=(16, 8, 4), levels=(256, 64, 16), k: int = 16, code: int = 64, lmax: int = 2):
+        super().__init__()
+        from e3nn import o3
+
+        s, v, t = widths
+        hidden = f"{s}x0e + {v}x1o + {t}x2e"
+        self.levels, self.k = tuple(levels), k
+        irreps = ["1x0e + 1x1o"] + [hidden] * len(levels)
+        self.convolutions = nn.ModuleList(PointConvolution(irreps[i], irreps[i + 1], lmax) for i in range(len(levels)))
+        self.hidden = o3.Irreps(self.convolutions[-1].irreps_out)
+        # Four attention heads: up (l=2), sign and front vectors, translation; a fifth pools the invariant code.
+        self.score = nn.Linear(self.hidden.count("0e"), 5)
+        self.up = o3.Linear(self.hidden, "1x2e")
+        self.vectors = o3.Linear(self.hidden, "3x1o")
+        self.invariants = o3.Linear(self.hidden, f"{code + 1}x0e")
+        self.code = code
+        self.register_buffer("cg", o3.wigner_3j(1, 1, 2) * 5 ** 0.5, persistent=False)
+
+    def forward(self, points: torch.Tensor) -> dict[str, torch.Tensor]:
+        """
+        Args:
+            points: (B, N, 3) observed points, N >= levels[0].
+
+        Returns:
+            dict with ``centre`` (B, 3) and ``extent`` (B,) of the input,
+            ``up2`` (B, 5) the pooled l = 2 feature, ``axis`` (B, 3) the unit
+            up-axis line, ``sign`` (B, 3), ``front`` (B, 3) and ``shift`` (B, 3)
+            pooled vectors (shift in units of the extent), ``log_scale`` (B,)
+            and ``code`` (B, code) invariants.
+        """
+        centre = points.mean(dim=1)
+        extent = (points - centre[:, None]).square().sum(-1).mean(-1).sqrt().clamp_min(1e-12)
+        x = (points - centre[:, None]) / extent[:, None, None]
+        features = torch.cat([torch.ones_like(x[..., :1]), x], dim=-1)
+        source = x
+        for count, conv in zip(self.levels, self.convolutions):
+            target = gather(source, farthest_point_sample(source, count))
+            features = conv(features, source, target, knn(target, source, self.k))
+            source = target
+        scalars = features[..., : self.hidden.count("0e")]
+        weights = torch.softmax(self.score(scalars), dim=1)  # (B, P, 5)
+        pooled = torch.einsum("bph,bpd->bhd", weights, features)
+        up2 = self.up(pooled[:, 0])
+        vectors = self.vectors(pooled[:, 1:4]).reshape(-1, 3, 3, 3)
+        sign, front, shift = vectors[:, 0, 0], vectors[:, 1, 1], vectors[:, 2, 2]
+        invariants = self.invariants(pooled[:, 4])
+        matrix = torch.einsum("ijm,bm->bij", self.cg.to(up2.dtype), up2)
+        axis = torch.linalg.eigh(matrix).eigenvectors[..., -1]
+        return dict(centre=centre, extent=extent, up2=up2, axis=axis, sign=sign, front=front, shift=shift,
+                    log_scale=invariants[:, 0], code=invariants[:, 1:])
+
+
+def rotation_from_axes(axis: torch.Tensor, sign: torch.Tensor, front: torch.Tensor) -> torch.Tensor:
+    """The rotation R′ with columns (front, up × front, up): canonical +x to the front, +z up.
+
+    Args:
+        axis: (B, 3) unit up-axis line (sign arbitrary).
+        sign: (B, 3) vector whose side of the line is up.
+        front: (B, 3) vector giving the front, made orthogonal to up.
+
+    Returns:
+        (B, 3, 3) proper rotations.
+    """
+    up = axis * torch.where((axis * sign).sum(-1, keepdim=True) < 0, -1.0, 1.0).to(axis.dtype)
+    x = front - (front * up).sum(-1, keepdim=True) * up
+    x = x / x.norm(dim=-1, keepdim=True).clamp_min(1e-9)
+    y = torch.cross(up, x, dim=-1)
+    return torch.stack([x, y, up], dim=-1)

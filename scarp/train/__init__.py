@@ -1,0 +1,1 @@
+"""Training SCARP: losses and the training loop behind ``scarp train``."""

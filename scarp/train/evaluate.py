@@ -1,0 +1,109 @@
+"""``scarp eval``: a trained model, and the baselines, on the records of a dataset split.
+
+Per sample, with s the true scale (both clouds divided by it, i.e. the
+canonical scale of the conventions):
+
+* ``cd_x1e3``: CD-L2 x 10³ between the output and the full shape, both in the observed pose;
+* ``fscore``: F-score@0.01 between the same two;
+* ``emd_x1e2``: exact EMD x 10² between the canonical X′ and the truth X (X resampled to |X′| points);
+* ``rotation_deg``: z-axis angle for categories with continuous symmetry, geodesic angle otherwise;
+  ``z_axis_deg`` is reported for every category;
+* ``translation``: ‖t′ − t‖ / s; ``scale``: |s′ − s| / s.
+
+Baseline ``partial`` outputs the observed points themselves and has no pose.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from scarp.errors import ScarpError
+
+METRICS = ("cd_x1e3", "fscore", "emd_x1e2", "rotation_deg", "z_axis_deg", "translation", "scale")
+
+
+def load_run(folder: str | os.PathLike):
+    """The model of a run folder (``config.json`` + ``model.safetensors``), in eval mode."""
+    from safetensors.torch import load_file
+
+    from scarp.model import Scarp, ScarpConfig
+
+    run = Path(folder)
+    if not (run / "config.json").is_file() or not (run / "model.safetensors").is_file():
+        raise ScarpError(f"{folder}: needs config.json and model.safetensors, as `scarp train` writes them")
+    saved = json.loads((run / "config.json").read_text())
+    model = Scarp(ScarpConfig.from_dict(saved["model"]))
+    model.load_state_dict(load_file(str(run / "model.safetensors")))
+    return model.eval(), saved
+
+
+def _angles(rotation_pred: np.ndarray, rotation_true: np.ndarray) -> tuple[float, float]:
+    z = np.degrees(np.arccos(np.clip(rotation_pred[:, 2] @ rotation_true[:, 2], -1, 1)))
+    geodesic = np.degrees(np.arccos(np.clip((np.trace(rotation_pred.T @ rotation_true) - 1) / 2, -1, 1)))
+    return float(z), float(geodesic)
+
+
+def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = "test", limit: int = 0,
+             baselines: tuple[str, ...] = ("partial",), batch: int = 32,
+             progress: Callable[[int], None] | None = None) -> dict:
+    """Evaluate a run folder and baselines on a dataset split.
+
+    Returns:
+        ``{method: {metric: mean, metric + "_median": median}}`` and ``samples``.
+    """
+    import torch
+
+    from scarp.data.records import load_split, read_meta
+    from scarp.metrics import chamfer_distance, earth_movers_distance, fscore
+    from scarp.train.loop import network_inputs
+
+    unknown = set(baselines) - {"partial"}
+    if unknown:
+        raise ScarpError(f"unknown baseline(s) {sorted(unknown)}; this version evaluates: partial")
+    meta = read_meta(data)
+    records = load_split(data, split)
+    count = len(records["scale"]) if not limit else min(limit, len(records["scale"]))
+    network, saved = load_run(model)
+    if saved["category"] != meta["category"]:
+        raise ScarpError(f"{model} was trained on {saved['category']}, but {data} holds {meta['category']}")
+    symmetric = meta["symmetry"] == "continuous-z"
+    rows: dict[str, list[dict]] = {"scarp": [], **{b: [] for b in baselines}}
+    rng = np.random.default_rng(0)
+    for start in range(0, count, batch):
+        index = np.arange(start, min(start + batch, count))
+        inputs = network_inputs(records["partial"][index], network.config.input_points)
+        with torch.no_grad():
+            out = {k: v.double().numpy() for k, v in network(inputs).items()}
+        for j, k in enumerate(index):
+            s = records["scale"][k]
+            truth = records["full_observed"][k].astype(np.float64) / s
+            rotation = records["rotation"][k]
+            z, geodesic = _angles(out["rotation"][j], rotation)
+            canonical_truth = records["full"][k][rng.permutation(records["full"].shape[1])[: out["canonical"].shape[1]]]
+            output = out["output"][j] / s
+            rows["scarp"].append(dict(
+                cd_x1e3=1e3 * chamfer_distance(output, truth), fscore=fscore(output, truth, threshold=0.01),
+                emd_x1e2=1e2 * earth_movers_distance(out["canonical"][j], canonical_truth).value,
+                rotation_deg=z if symmetric else geodesic, z_axis_deg=z,
+                translation=float(np.linalg.norm(out["translation"][j] - records["translation"][k]) / s),
+                scale=float(abs(out["scale"][j] - s) / s)))
+            if "partial" in baselines:
+                partial = records["partial"][k].astype(np.float64) / s
+                rows["partial"].append(dict(cd_x1e3=1e3 * chamfer_distance(partial, truth),
+                                            fscore=fscore(partial, truth, threshold=0.01)))
+        if progress:
+            progress(len(index))
+    summary: dict = {"samples": count, "split": split, "category": meta["category"]}
+    for method, method_rows in rows.items():
+        summary[method] = {}
+        for key in METRICS:
+            values = [r[key] for r in method_rows if key in r]
+            if values:
+                summary[method][key] = float(np.mean(values))
+                summary[method][key + "_median"] = float(np.median(values))
+    return summary

@@ -1,0 +1,214 @@
+"""``scarp train``: multi-task training of SCARP with checkpoints, resume and a JSONL log.
+
+A run folder holds ``config.json`` (model config, data, options), ``log.jsonl``
+(one object per logged step, validation included), ``checkpoint.pt`` (model,
+optimiser, step, RNG state; loaded with ``weights_only=True``) and, at the
+end, ``model.safetensors``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from scarp.errors import ScarpError
+
+
+@dataclass(frozen=True)
+class TrainOptions:
+    """Options of a training run.
+
+    Attributes:
+        batch: samples per step.
+        lr: Adam learning rate.
+        max_minutes: wall-clock budget of this invocation.
+        max_steps: stop after this many steps in all (0: no limit).
+        log_every, val_every, checkpoint_minutes: cadence of logging, validation and checkpoints.
+        val_samples: validation samples used at each validation.
+        seed: seed of initialisation and batch order.
+        device: ``cpu`` or ``cuda``.
+    """
+
+    batch: int = 16
+    lr: float = 1e-3
+    max_minutes: float = 60.0
+    max_steps: int = 0
+    log_every: int = 10
+    val_every: int = 200
+    checkpoint_minutes: float = 2.0
+    val_samples: int = 128
+    seed: int = 0
+    device: str = "cpu"
+
+
+def network_inputs(partial: np.ndarray, count: int, chunk: int = 512):
+    """Farthest-point samples (S, count, 3) of the partial views (S, P, 3), as the network sees them."""
+    import torch
+
+    from scarp.model.ops import farthest_point_sample, gather
+
+    points = torch.from_numpy(np.ascontiguousarray(partial, dtype=np.float32))
+    parts = [gather(block, farthest_point_sample(block, count)) for block in points.split(chunk)]
+    return torch.cat(parts)
+
+
+class _Split:
+    def __init__(self, folder: str, split: str, input_points: int, device):
+        import torch
+
+        from scarp.data.records import load_split
+
+        data = load_split(folder, split)
+        self.size = len(data["scale"])
+        self.inputs = network_inputs(data["partial"], input_points).to(device)
+        self.full = torch.from_numpy(data["full"]).to(device)
+        self.rotation = torch.from_numpy(data["rotation"]).float().to(device)
+        self.translation = torch.from_numpy(data["translation"]).float().to(device)
+        self.scale = torch.from_numpy(data["scale"]).float().to(device)
+
+    def batch(self, index, targets: int | None = None, rng: np.random.Generator | None = None):
+        """Samples ``index``; ``targets`` random points of each full shape (all when None)."""
+        import torch
+
+        full = self.full[index]
+        if targets is not None and targets < full.shape[1]:
+            full = full[:, torch.from_numpy(rng.permutation(full.shape[1])[:targets]).to(full.device)]
+        return dict(points=self.inputs[index], full=full, rotation=self.rotation[index],
+                    translation=self.translation[index], scale=self.scale[index])
+
+
+def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | None = None,
+          options: TrainOptions = TrainOptions(), config=None, resume: bool = False,
+          progress: Callable[[int, dict], None] | None = None) -> dict:
+    """Train (or resume) a SCARP model on a dataset folder.
+
+    Args:
+        data: folder made by ``scarp data synth``.
+        out: run folder.
+        category: expected category; checked against the dataset's.
+        options: :class:`TrainOptions`.
+        config: a :class:`~scarp.model.ScarpConfig` (new runs only).
+        resume: continue the run in ``out`` from its checkpoint.
+        progress: called with (step, losses) at every logged step.
+
+    Returns:
+        The last validation metrics.
+    """
+    import torch
+
+    from scarp.data.records import read_meta
+    from scarp.model import Scarp, ScarpConfig, count_parameters
+    from scarp.train.losses import scarp_losses
+
+    meta = read_meta(data)
+    if category is not None and meta["category"] != category:
+        raise ScarpError(f"{data} holds {meta['category']} records, not {category}")
+    if options.device == "cuda" and not torch.cuda.is_available():
+        raise ScarpError("--device cuda: no CUDA device is available to torch here")
+    if options.batch < 1 or options.lr <= 0 or options.max_minutes <= 0:
+        raise ScarpError("--batch, --lr and --max-minutes must be positive")
+    run = Path(out)
+    checkpoint_path = run / "checkpoint.pt"
+    if resume:
+        if not checkpoint_path.is_file():
+            raise ScarpError(f"{out}: no checkpoint.pt to resume from")
+        saved = json.loads((run / "config.json").read_text())
+        config = ScarpConfig.from_dict(saved["model"])
+        options = TrainOptions(**{**saved["options"], "max_minutes": options.max_minutes,
+                                  "max_steps": options.max_steps, "device": options.device})
+    else:
+        if run.exists() and any(run.iterdir()):
+            raise ScarpError(f"{out}: is not empty; pass --resume to continue the run there")
+        run.mkdir(parents=True, exist_ok=True)
+        config = config or ScarpConfig()
+    device = torch.device(options.device)
+    torch.manual_seed(options.seed)
+    model = Scarp(config).to(device)
+    optimiser = torch.optim.Adam(model.parameters(), lr=options.lr)
+    step = 0
+    rng = np.random.default_rng(options.seed)
+    if resume:
+        state = torch.load(checkpoint_path, map_location=device, weights_only=True)
+        model.load_state_dict(state["model"])
+        optimiser.load_state_dict(state["optimiser"])
+        step = int(state["step"])
+        rng = np.random.default_rng([options.seed, step])
+    else:
+        (run / "config.json").write_text(json.dumps(dict(
+            model=config.to_dict(), options=options.__dict__, data=str(data), data_recipe=meta["recipe"],
+            category=meta["category"], symmetry=meta["symmetry"], parameters=count_parameters(model)), indent=2))
+    symmetric = meta["symmetry"] == "continuous-z"
+    train_split = _Split(data, "train", config.input_points, device)
+    val_split = _Split(data, "val", config.input_points, device)
+    log = open(run / "log.jsonl", "a")
+    start = last_checkpoint = time.monotonic()
+    metrics: dict = {}
+
+    def save() -> None:
+        temporary = checkpoint_path.with_suffix(".tmp")
+        torch.save(dict(model=model.state_dict(), optimiser=optimiser.state_dict(), step=step), temporary)
+        os.replace(temporary, checkpoint_path)
+
+    try:
+        while True:
+            elapsed = (time.monotonic() - start) / 60
+            if elapsed >= options.max_minutes or (options.max_steps and step >= options.max_steps):
+                break
+            model.train()
+            index = torch.from_numpy(rng.integers(train_split.size, size=options.batch)).to(device)
+            # As many targets as outputs: the loss's neighbour search is the costliest part of a step.
+            batch = train_split.batch(index, targets=model.output_points, rng=rng)
+            out = model(batch["points"])
+            losses = scarp_losses(out, batch, symmetric=symmetric)
+            optimiser.zero_grad()
+            losses["total"].backward()
+            torch.nn.utils.clip_grad_norm_(model.parameters(), 10.0)
+            optimiser.step()
+            step += 1
+            if step % options.log_every == 0:
+                row = {"step": step, "minutes": round(elapsed, 3), **{k: float(v.detach()) for k, v in losses.items()}}
+                log.write(json.dumps(row) + "\n")
+                log.flush()
+                if progress:
+                    progress(step, row)
+            if step % options.val_every == 0:
+                metrics = validate(model, val_split, options.val_samples)
+                log.write(json.dumps({"step": step, "minutes": round(elapsed, 3), "val": metrics}) + "\n")
+                log.flush()
+            if time.monotonic() - last_checkpoint > 60 * options.checkpoint_minutes:
+                save()
+                last_checkpoint = time.monotonic()
+    finally:
+        save()
+        log.close()
+    metrics = validate(model, val_split, options.val_samples)
+    with open(run / "log.jsonl", "a") as log:
+        log.write(json.dumps({"step": step, "final": True, "val": metrics}) + "\n")
+    from safetensors.torch import save_file
+
+    save_file({k: v.contiguous().cpu() for k, v in model.state_dict().items()}, str(run / "model.safetensors"))
+    return dict(metrics, step=step)
+
+
+def validate(model, split: _Split, count: int) -> dict:
+    """Median up-axis and geodesic errors (degrees) and canonical CD-L2 on the first ``count`` samples."""
+    import torch
+
+    from scarp.train.losses import chamfer_l2, geodesic_angle, up_axis_angle
+
+    model.eval()
+    index = torch.arange(min(count, split.size))
+    with torch.no_grad():
+        batch = split.batch(index)
+        out = model(batch["points"])
+        return dict(
+            z_median_deg=float(up_axis_angle(out["rotation"], batch["rotation"]).median()),
+            geodesic_median_deg=float(geodesic_angle(out["rotation"], batch["rotation"]).median()),
+            canonical_cd_l2=float(chamfer_l2(out["canonical"], batch["full"]).mean()),
+        )

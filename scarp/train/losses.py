@@ -1,0 +1,92 @@
+"""Training losses of SCARP (shape, rotation, translation, orthonormality) and direct pose supervision.
+
+Batched row-vector clouds: X′ (B, M, 3) predicted canonical shape, X (B, F, 3)
+true canonical shape, R (B, 3, 3) true rotation, R′ the predicted one.
+"""
+
+from __future__ import annotations
+
+import torch
+
+
+def _nearest(x: torch.Tensor, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Squared nearest-neighbour distances both ways, differentiable through the chosen pairs only.
+
+    The search runs without autograd; the distances of the chosen pairs are then
+    recomputed, so the backward pass costs O(N + M), not O(N·M).
+    """
+    with torch.no_grad():
+        d = torch.cdist(x, y)
+        ixy, iyx = d.argmin(dim=2), d.argmin(dim=1)
+    xy = (x - torch.gather(y, 1, ixy[..., None].expand(-1, -1, 3))).square().sum(-1)
+    yx = (y - torch.gather(x, 1, iyx[..., None].expand(-1, -1, 3))).square().sum(-1)
+    return xy, ixy, yx, iyx
+
+
+def chamfer_l2(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+    """CD-L2 per sample: ``mean_x nn(x,Y)² + mean_y nn(y,X)²`` for x (B, N, 3), y (B, M, 3) → (B,)."""
+    xy, _, yx, _ = _nearest(x, y)
+    return xy.mean(dim=1) + yx.mean(dim=1)
+
+
+def density_aware_chamfer(x: torch.Tensor, y: torch.Tensor, alpha: float = 1000.0, n_lambda: float = 1.0) -> torch.Tensor:
+    """DCD per sample (B,), as :func:`scarp.metrics.density_aware_chamfer` defines it; counts are detached."""
+
+    def term(dist: torch.Tensor, index: torch.Tensor, n_query: int, n_target: int) -> torch.Tensor:
+        counts = torch.zeros(index.shape[0], n_target, dtype=dist.dtype, device=dist.device)
+        counts.scatter_add_(1, index, torch.ones_like(dist))
+        weight = torch.gather(counts, 1, index).detach() ** n_lambda
+        return (1 - torch.exp(-alpha * dist) * (n_query / n_target) / weight).mean(dim=1)
+
+    xy, ixy, yx, iyx = _nearest(x, y)
+    return (term(xy, ixy, x.shape[1], y.shape[1]) + term(yx, iyx, y.shape[1], x.shape[1])) / 2
+
+
+def up_axis_angle(rotation_pred: torch.Tensor, rotation_true: torch.Tensor) -> torch.Tensor:
+    """Angle (B,) in degrees between predicted and true canonical +z in the observed frame."""
+    cos = (rotation_pred[:, :, 2] * rotation_true[:, :, 2]).sum(-1).clamp(-1, 1)
+    return torch.rad2deg(torch.arccos(cos))
+
+
+def geodesic_angle(rotation_pred: torch.Tensor, rotation_true: torch.Tensor) -> torch.Tensor:
+    """``arccos((tr(R_pᵀ R) − 1) / 2)`` (B,) in degrees."""
+    trace = torch.einsum("bij,bij->b", rotation_pred, rotation_true)
+    return torch.rad2deg(torch.arccos(((trace - 1) / 2).clamp(-1, 1)))
+
+
+def scarp_losses(out: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], *, symmetric: bool) -> dict[str, torch.Tensor]:
+    """Every loss term, each a scalar; ``total`` is their weighted sum.
+
+    Args:
+        out: the network's output dict.
+        batch: ``full`` (B, F, 3) canonical truth, ``rotation`` (B, 3, 3),
+            ``translation`` (B, 3), ``scale`` (B,).
+        symmetric: the category has continuous symmetry about z: the
+            correspondence and front terms are dropped (γ = 0).
+    """
+    from e3nn import o3
+
+    full, rotation = batch["full"], batch["rotation"]
+    gamma = 0.0 if symmetric else 1.0
+    # DCD with alpha = 1000 saturates at 1, gradient-free, until points are within ~0.05 of the truth;
+    # CD-L2 beside it gives the untrained generator a gradient everywhere.
+    shape = density_aware_chamfer(out["canonical"], full).mean() + chamfer_l2(out["canonical"], full).mean()
+    posed_truth = full @ rotation.transpose(1, 2)
+    posed_pred = out["canonical"].detach() @ out["rotation"].transpose(1, 2)
+    correspondence = (full @ out["rotation"].transpose(1, 2) - posed_truth).norm(dim=-1).mean()
+    rotation_loss = chamfer_l2(posed_truth, posed_pred).mean() + gamma * correspondence
+    up_true = rotation[:, :, 2]
+    line = 1 - (out["axis"] * up_true).sum(-1).square()
+    harmonic = (out["up2"] - o3.spherical_harmonics(2, up_true, normalize=True, normalization="component")).square().mean(-1)
+    sign = 1 - torch.nn.functional.cosine_similarity(out["sign"], up_true, dim=-1)
+    front = 1 - (out["rotation"][:, :, 0] * rotation[:, :, 0]).sum(-1)
+    axes = (line + harmonic + sign).mean() + 0.5 * gamma * front.mean()
+    unit_front = out["front"] / out["front"].norm(dim=-1, keepdim=True).clamp_min(1e-9)
+    orthonormality = ((unit_front * out["rotation"][:, :, 2]).sum(-1).square()).mean()
+    extent = out["extent"]
+    shift_true = (batch["translation"] - out["centre"]) / extent[:, None]
+    translation = (out["shift"] - shift_true).abs().sum(-1).mean()
+    scale = (out["log_scale"] - torch.log(batch["scale"] / extent)).abs().mean()
+    total = shape + rotation_loss + axes + translation + orthonormality + scale
+    return dict(total=total, shape=shape, rotation=rotation_loss, axes=axes, translation=translation,
+                orthonormality=orthonormality, scale=scale)

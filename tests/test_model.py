@@ -1,0 +1,111 @@
+"""SCARP network: equivariance in float64 at initialisation and after training steps; a training smoke test."""
+
+import json
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("e3nn")
+
+from scarp.model import Scarp, ScarpConfig, count_parameters  # noqa: E402
+from scarp.model.ops import farthest_point_sample  # noqa: E402
+from scarp.train.losses import chamfer_l2, density_aware_chamfer, scarp_losses  # noqa: E402
+
+SMALL = ScarpConfig(input_points=64, pose_levels=(32, 16, 8), pose_widths=(8, 4, 2), neighbours=8, code=16,
+                    shape_features=32, pointnet_width=8, generator_features=(32, 32, 16, 3),
+                    generator_degrees=(2, 4, 8))
+TOLERANCE = 1e-4
+
+
+def _rotation(rng):
+    from scipy.spatial.transform import Rotation
+
+    return torch.from_numpy(Rotation.random(random_state=rng).as_matrix())
+
+
+def _check_equivariance(model, rng):
+    model = model.double().eval()
+    x = torch.from_numpy(rng.normal(size=(3, SMALL.input_points, 3)) * [1.0, 0.6, 0.3])
+    r, t, c = _rotation(rng), torch.from_numpy(rng.normal(size=3) * 5), 3.7
+    with torch.no_grad():
+        a, b = model(x), model(c * x @ r.T + t)
+    assert (b["rotation"] - r @ a["rotation"]).abs().max() < TOLERANCE
+    assert (b["translation"] - (c * a["translation"] @ r.T + t)).abs().max() < TOLERANCE * c
+    assert (b["scale"] - c * a["scale"]).abs().max() < TOLERANCE * c
+    assert (b["canonical"] - a["canonical"]).abs().max() < TOLERANCE
+    assert (b["output"] - (c * a["output"] @ r.T + t)).abs().max() < TOLERANCE * c
+    assert torch.allclose(a["rotation"] @ a["rotation"].transpose(1, 2), torch.eye(3, dtype=torch.float64), atol=1e-9)
+    assert torch.linalg.det(a["rotation"]).min() > 0
+
+
+def test_equivariance_at_initialisation():
+    torch.manual_seed(0)
+    _check_equivariance(Scarp(SMALL), np.random.default_rng(0))
+
+
+def test_equivariance_after_training_steps():
+    torch.manual_seed(1)
+    model = Scarp(SMALL)
+    optimiser = torch.optim.Adam(model.parameters(), lr=1e-2)
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        rotation = torch.stack([_rotation(rng).float() for _ in range(4)])
+        full = torch.from_numpy(rng.normal(size=(4, 64, 3)).astype(np.float32)) * 0.4
+        observed = full @ rotation.transpose(1, 2)
+        batch = dict(full=full, rotation=rotation, translation=torch.zeros(4, 3), scale=torch.ones(4))
+        losses = scarp_losses(model(observed), batch, symmetric=False)
+        optimiser.zero_grad()
+        losses["total"].backward()
+        optimiser.step()
+    _check_equivariance(model, np.random.default_rng(2))
+
+
+def test_farthest_point_sampling_commutes_with_rotation():
+    rng = np.random.default_rng(3)
+    x = torch.from_numpy(rng.normal(size=(2, 100, 3)))
+    r = _rotation(rng)
+    assert torch.equal(farthest_point_sample(x, 20), farthest_point_sample(x @ r.T + 1.5, 20))
+
+
+def test_torch_losses_match_the_metrics():
+    from scarp.metrics import chamfer_distance
+    from scarp.metrics import density_aware_chamfer as dcd_numpy
+
+    rng = np.random.default_rng(4)
+    x, y = rng.normal(size=(50, 3)) * 0.05, rng.normal(size=(70, 3)) * 0.05
+    tx, ty = torch.from_numpy(x)[None], torch.from_numpy(y)[None]
+    assert float(chamfer_l2(tx, ty)) == pytest.approx(chamfer_distance(x, y), rel=1e-9)
+    assert float(density_aware_chamfer(tx, ty)) == pytest.approx(dcd_numpy(x, y), rel=1e-9)
+
+
+def test_default_config_fits_the_budget():
+    model = Scarp(ScarpConfig())
+    assert count_parameters(model) <= 8_000_000
+    assert model.output_points == 1024
+
+
+def test_training_smoke_and_resume(tmp_path):
+    from scarp.data.synth import Recipe, synthesize
+    from scarp.data.views import ViewConfig
+    from scarp.train.loop import TrainOptions, train
+
+    data = tmp_path / "data"
+    synthesize(recipe=Recipe(category="mug", n=40, view=ViewConfig(n_partial=128, n_full=256)), out=data)
+    options = TrainOptions(batch=4, max_steps=3, log_every=1, val_every=2, val_samples=4)
+    first = train(data=data, out=tmp_path / "run", options=options, config=SMALL)
+    assert first["step"] == 3
+    again = train(data=data, out=tmp_path / "run", options=TrainOptions(max_steps=5), resume=True)
+    assert again["step"] == 5
+    rows = [json.loads(line) for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
+    steps = [r["step"] for r in rows if "total" in r]
+    assert steps == [1, 2, 3, 4, 5] and all(np.isfinite(r["total"]) for r in rows if "total" in r)
+    assert (tmp_path / "run" / "model.safetensors").is_file()
+
+    from scarp.train.evaluate import evaluate
+
+    summary = evaluate(model=tmp_path / "run", data=data, split="train", limit=6, batch=4)
+    assert summary["samples"] == 6
+    for key in ("cd_x1e3", "fscore", "emd_x1e2", "rotation_deg", "z_axis_deg", "translation", "scale"):
+        assert np.isfinite(summary["scarp"][key])
+    assert set(summary["partial"]) == {"cd_x1e3", "cd_x1e3_median", "fscore", "fscore_median"}
