@@ -377,8 +377,9 @@ def train_command(
     batch: Annotated[int, typer.Option("--batch", help="Samples per step.")] = 16,
     lr: Annotated[float, typer.Option("--lr", help="Adam learning rate.")] = 1e-3,
     seed: Annotated[int, typer.Option("--seed", help="Seed of initialisation and batch order.")] = 0,
+    baseline: Annotated[Optional[str], typer.Option("--baseline", help="Train a baseline instead: naive (no pose branch) or multistage (PCA frame).")] = None,
 ) -> None:
-    """Train SCARP on a dataset: checkpoints every 2 minutes, resumable, one JSON line per logged step."""
+    """Train SCARP (or a baseline) on a dataset: checkpoints every 2 minutes, resumable, one JSON line per logged step."""
     if device not in ("cpu", "cuda"):
         raise ScarpError(f"--device must be cpu or cuda, not {device!r}")
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -392,12 +393,15 @@ def train_command(
         task = progress.add_task("", total=max_steps or None)
 
         def report(step: int, row: dict) -> None:
-            text = " ".join(f"{k} {row[k]:.4g}" for k in ("total", "shape", "rotation", "axes", "translation"))
+            text = " ".join(f"{k} {row[k]:.4g}" for k in ("total", "shape", "rotation", "axes", "translation")
+                            if k in row)
             progress.update(task, completed=step, description=text)
 
-        result = train(data=data, out=out, category=category, options=options, resume=resume, progress=report)
-    _say(f"step {result['step']}: median z-axis error {result['z_median_deg']:.1f} deg, "
-         f"canonical CD-L2 {result['canonical_cd_l2']:.4g}; model in {out}/model.safetensors")
+        result = train(data=data, out=out, category=category, kind=baseline or "scarp", options=options,
+                       resume=resume, progress=report)
+    pose = f", median z-axis error {result['z_median_deg']:.1f} deg" if "z_median_deg" in result else ""
+    _say(f"step {result['step']}: validation posed CD x10^3 {result['posed_cd_x1e3']:.4g}{pose}; "
+         f"model in {out}/model.safetensors")
 
 
 @app.command("eval")
@@ -407,14 +411,20 @@ def eval_command(
     data: Annotated[str, typer.Option("--data", help="Dataset folder.")],
     split: Annotated[str, typer.Option("--split", help="train, val or test.")] = "test",
     limit: Annotated[int, typer.Option("--limit", help="Evaluate the first N records only (0: all).")] = 0,
+    naive: Annotated[Optional[str], typer.Option("--naive", help="Run folder of baseline (b), `scarp train --baseline naive`.")] = None,
+    multistage: Annotated[Optional[str], typer.Option("--multistage", help="Run folder of baseline (c), `scarp train --baseline multistage`.")] = None,
     json_out: JsonOpt = False,
 ) -> None:
-    """Evaluate a trained model beside the partial-input baseline: CD x10^3, EMD x10^2, pose errors, F-score."""
+    """Evaluate a trained model beside the baselines: (a) the partial input, (b) naive, (c) multi-stage.
+
+    Reports CD x10^3 and F-score@0.01 in the observed pose at the true scale, EMD x10^2 of the canonical
+    shape, and rotation, translation and scale errors.
+    """
     from scarp.train.evaluate import METRICS, evaluate
 
     with _counting_progress(0, "eval") as progress:
         task = progress.add_task("eval", total=limit or None)
-        summary = evaluate(model=model, data=data, split=split, limit=limit,
+        summary = evaluate(model=model, data=data, split=split, limit=limit, naive=naive, multistage=multistage,
                            progress=lambda k: progress.advance(task, k))
     if json_out:
         print(json.dumps(summary))

@@ -104,8 +104,39 @@ def test_training_smoke_and_resume(tmp_path):
 
     from scarp.train.evaluate import evaluate
 
-    summary = evaluate(model=tmp_path / "run", data=data, split="train", limit=6, batch=4)
+    for kind in ("naive", "multistage"):
+        train(data=data, out=tmp_path / kind, kind=kind, options=options, config=SMALL)
+    summary = evaluate(model=tmp_path / "run", data=data, split="train", limit=6, batch=4,
+                       naive=tmp_path / "naive", multistage=tmp_path / "multistage")
     assert summary["samples"] == 6
     for key in ("cd_x1e3", "fscore", "emd_x1e2", "rotation_deg", "z_axis_deg", "translation", "scale"):
         assert np.isfinite(summary["scarp"][key])
-    assert set(summary["partial"]) == {"cd_x1e3", "cd_x1e3_median", "fscore", "fscore_median"}
+    for method in ("partial", "naive", "multistage"):
+        assert set(summary[method]) == {"cd_x1e3", "cd_x1e3_median", "fscore", "fscore_median"}
+
+
+def test_pca_frame_is_a_deterministic_proper_rotation():
+    from scarp.model import pca_frame
+
+    rng = np.random.default_rng(5)
+    x = torch.from_numpy(rng.normal(size=(4, 200, 3)) * [3.0, 2.0, 1.0])
+    x = x + 0.3 * x ** 2  # skewed, so the sign rule has something to decide
+    x = x - x.mean(dim=1, keepdim=True)
+    frame = pca_frame(x)
+    assert torch.allclose(frame.transpose(1, 2) @ frame, torch.eye(3, dtype=x.dtype).expand(4, 3, 3), atol=1e-9)
+    assert torch.linalg.det(frame).min() > 0
+    r = _rotation(rng)
+    moved = pca_frame(x @ r.T)
+    # The PCA frame rotates with the cloud, so the cloud's coordinates in it do not change.
+    assert torch.allclose(x @ frame, (x @ r.T) @ moved, atol=1e-8)
+
+
+def test_baselines_complete_in_the_observed_frame():
+    from scarp.model import ShapeOnly
+
+    torch.manual_seed(0)
+    x = torch.randn(2, SMALL.input_points, 3) * 0.1 + 50.0
+    for frame in ("observed", "pca"):
+        out = ShapeOnly(SMALL, frame).eval()(x)
+        assert out["output"].shape == (2, 64, 3)
+        assert (out["output"] - x.mean(dim=1, keepdim=True)).abs().max() < 1.0

@@ -10,7 +10,9 @@ canonical scale of the conventions):
   ``z_axis_deg`` is reported for every category;
 * ``translation``: ‖t′ − t‖ / s; ``scale``: |s′ − s| / s.
 
-Baseline ``partial`` outputs the observed points themselves and has no pose.
+Baselines: (a) ``partial`` outputs the observed points themselves; (b)
+``naive`` and (c) ``multistage`` are run folders of ``scarp train --baseline``.
+Baselines have no canonical frame or pose, so only the posed metrics apply.
 """
 
 from __future__ import annotations
@@ -28,16 +30,16 @@ METRICS = ("cd_x1e3", "fscore", "emd_x1e2", "rotation_deg", "z_axis_deg", "trans
 
 
 def load_run(folder: str | os.PathLike):
-    """The model of a run folder (``config.json`` + ``model.safetensors``), in eval mode."""
+    """The model of a run folder (``config.json`` + ``model.safetensors``), in eval mode, and its config."""
     from safetensors.torch import load_file
 
-    from scarp.model import Scarp, ScarpConfig
+    from scarp.model import ScarpConfig, build_model
 
     run = Path(folder)
     if not (run / "config.json").is_file() or not (run / "model.safetensors").is_file():
         raise ScarpError(f"{folder}: needs config.json and model.safetensors, as `scarp train` writes them")
     saved = json.loads((run / "config.json").read_text())
-    model = Scarp(ScarpConfig.from_dict(saved["model"]))
+    model = build_model(saved["kind"], ScarpConfig.from_dict(saved["model"]))
     model.load_state_dict(load_file(str(run / "model.safetensors")))
     return model.eval(), saved
 
@@ -49,9 +51,9 @@ def _angles(rotation_pred: np.ndarray, rotation_true: np.ndarray) -> tuple[float
 
 
 def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = "test", limit: int = 0,
-             baselines: tuple[str, ...] = ("partial",), batch: int = 32,
-             progress: Callable[[int], None] | None = None) -> dict:
-    """Evaluate a run folder and baselines on a dataset split.
+             naive: str | os.PathLike | None = None, multistage: str | os.PathLike | None = None,
+             batch: int = 32, progress: Callable[[int], None] | None = None) -> dict:
+    """Evaluate a SCARP run folder, the partial baseline and any baseline run folders on a dataset split.
 
     Returns:
         ``{method: {metric: mean, metric + "_median": median}}`` and ``samples``.
@@ -62,23 +64,29 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
     from scarp.metrics import chamfer_distance, earth_movers_distance, fscore
     from scarp.train.loop import network_inputs
 
-    unknown = set(baselines) - {"partial"}
-    if unknown:
-        raise ScarpError(f"unknown baseline(s) {sorted(unknown)}; this version evaluates: partial")
     meta = read_meta(data)
     records = load_split(data, split)
     count = len(records["scale"]) if not limit else min(limit, len(records["scale"]))
-    network, saved = load_run(model)
-    if saved["category"] != meta["category"]:
-        raise ScarpError(f"{model} was trained on {saved['category']}, but {data} holds {meta['category']}")
+    runs = {"scarp": model, "naive": naive, "multistage": multistage}
+    networks = {}
+    for name, folder in runs.items():
+        if folder is None:
+            continue
+        networks[name], saved = load_run(folder)
+        if saved["kind"] != name:
+            raise ScarpError(f"{folder} holds a {saved['kind']} model, not {name}")
+        if saved["category"] != meta["category"]:
+            raise ScarpError(f"{folder} was trained on {saved['category']}, but {data} holds {meta['category']}")
+    network = networks["scarp"]
     symmetric = meta["symmetry"] == "continuous-z"
-    rows: dict[str, list[dict]] = {"scarp": [], **{b: [] for b in baselines}}
+    rows: dict[str, list[dict]] = {name: [] for name in ("scarp", "partial", *list(networks)[1:])}
     rng = np.random.default_rng(0)
     for start in range(0, count, batch):
         index = np.arange(start, min(start + batch, count))
         inputs = network_inputs(records["partial"][index], network.config.input_points)
         with torch.no_grad():
             out = {k: v.double().numpy() for k, v in network(inputs).items()}
+            others = {name: net(inputs)["output"].double().numpy() for name, net in networks.items() if name != "scarp"}
         for j, k in enumerate(index):
             s = records["scale"][k]
             truth = records["full_observed"][k].astype(np.float64) / s
@@ -92,10 +100,11 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
                 rotation_deg=z if symmetric else geodesic, z_axis_deg=z,
                 translation=float(np.linalg.norm(out["translation"][j] - records["translation"][k]) / s),
                 scale=float(abs(out["scale"][j] - s) / s)))
-            if "partial" in baselines:
-                partial = records["partial"][k].astype(np.float64) / s
-                rows["partial"].append(dict(cd_x1e3=1e3 * chamfer_distance(partial, truth),
-                                            fscore=fscore(partial, truth, threshold=0.01)))
+            posed = {"partial": records["partial"][k].astype(np.float64) / s}
+            posed.update({name: value[j] / s for name, value in others.items()})
+            for name, points in posed.items():
+                rows[name].append(dict(cd_x1e3=1e3 * chamfer_distance(points, truth),
+                                       fscore=fscore(points, truth, threshold=0.01)))
         if progress:
             progress(len(index))
     summary: dict = {"samples": count, "split": split, "category": meta["category"]}

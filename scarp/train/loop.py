@@ -68,6 +68,7 @@ class _Split:
         self.size = len(data["scale"])
         self.inputs = network_inputs(data["partial"], input_points).to(device)
         self.full = torch.from_numpy(data["full"]).to(device)
+        self.full_observed = torch.from_numpy(data["full_observed"]).to(device)
         self.rotation = torch.from_numpy(data["rotation"]).float().to(device)
         self.translation = torch.from_numpy(data["translation"]).float().to(device)
         self.scale = torch.from_numpy(data["scale"]).float().to(device)
@@ -76,14 +77,15 @@ class _Split:
         """Samples ``index``; ``targets`` random points of each full shape (all when None)."""
         import torch
 
-        full = self.full[index]
+        full, observed = self.full[index], self.full_observed[index]
         if targets is not None and targets < full.shape[1]:
-            full = full[:, torch.from_numpy(rng.permutation(full.shape[1])[:targets]).to(full.device)]
-        return dict(points=self.inputs[index], full=full, rotation=self.rotation[index],
+            keep = torch.from_numpy(rng.permutation(full.shape[1])[:targets]).to(full.device)
+            full, observed = full[:, keep], observed[:, keep]
+        return dict(points=self.inputs[index], full=full, full_observed=observed, rotation=self.rotation[index],
                     translation=self.translation[index], scale=self.scale[index])
 
 
-def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | None = None,
+def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | None = None, kind: str = "scarp",
           options: TrainOptions = TrainOptions(), config=None, resume: bool = False,
           progress: Callable[[int, dict], None] | None = None) -> dict:
     """Train (or resume) a SCARP model on a dataset folder.
@@ -93,6 +95,7 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         out: run folder.
         category: expected category; checked against the dataset's.
         options: :class:`TrainOptions`.
+        kind: ``scarp``, or a baseline: ``naive`` or ``multistage`` (new runs only).
         config: a :class:`~scarp.model.ScarpConfig` (new runs only).
         resume: continue the run in ``out`` from its checkpoint.
         progress: called with (step, losses) at every logged step.
@@ -103,8 +106,8 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
     import torch
 
     from scarp.data.records import read_meta
-    from scarp.model import Scarp, ScarpConfig, count_parameters
-    from scarp.train.losses import scarp_losses
+    from scarp.model import MODEL_KINDS, ScarpConfig, build_model, count_parameters
+    from scarp.train.losses import completion_losses, scarp_losses
 
     meta = read_meta(data)
     if category is not None and meta["category"] != category:
@@ -120,6 +123,7 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
             raise ScarpError(f"{out}: no checkpoint.pt to resume from")
         saved = json.loads((run / "config.json").read_text())
         config = ScarpConfig.from_dict(saved["model"])
+        kind = saved["kind"]
         options = TrainOptions(**{**saved["options"], "max_minutes": options.max_minutes,
                                   "max_steps": options.max_steps, "device": options.device})
     else:
@@ -127,9 +131,11 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
             raise ScarpError(f"{out}: is not empty; pass --resume to continue the run there")
         run.mkdir(parents=True, exist_ok=True)
         config = config or ScarpConfig()
+    if kind not in MODEL_KINDS:
+        raise ScarpError(f"model kind must be one of {', '.join(MODEL_KINDS)}, not {kind!r}")
     device = torch.device(options.device)
     torch.manual_seed(options.seed)
-    model = Scarp(config).to(device)
+    model = build_model(kind, config).to(device)
     optimiser = torch.optim.Adam(model.parameters(), lr=options.lr)
     step = 0
     rng = np.random.default_rng(options.seed)
@@ -141,7 +147,7 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         rng = np.random.default_rng([options.seed, step])
     else:
         (run / "config.json").write_text(json.dumps(dict(
-            model=config.to_dict(), options=options.__dict__, data=str(data), data_recipe=meta["recipe"],
+            kind=kind, model=config.to_dict(), options=options.__dict__, data=str(data), data_recipe=meta["recipe"],
             category=meta["category"], symmetry=meta["symmetry"], parameters=count_parameters(model)), indent=2))
     symmetric = meta["symmetry"] == "continuous-z"
     train_split = _Split(data, "train", config.input_points, device)
@@ -165,7 +171,7 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
             # As many targets as outputs: the loss's neighbour search is the costliest part of a step.
             batch = train_split.batch(index, targets=model.output_points, rng=rng)
             out = model(batch["points"])
-            losses = scarp_losses(out, batch, symmetric=symmetric)
+            losses = scarp_losses(out, batch, symmetric=symmetric) if kind == "scarp" else completion_losses(out, batch)
             optimiser.zero_grad()
             losses["total"].backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), 10.0)
@@ -197,7 +203,8 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
 
 
 def validate(model, split: _Split, count: int) -> dict:
-    """Median up-axis and geodesic errors (degrees) and canonical CD-L2 on the first ``count`` samples."""
+    """Mean posed CD-L2 x 10³ (in the true scale) on the first ``count`` samples; for SCARP also the
+    median up-axis and geodesic errors (degrees) and the canonical CD-L2."""
     import torch
 
     from scarp.train.losses import chamfer_l2, geodesic_angle, up_axis_angle
@@ -207,8 +214,12 @@ def validate(model, split: _Split, count: int) -> dict:
     with torch.no_grad():
         batch = split.batch(index)
         out = model(batch["points"])
-        return dict(
-            z_median_deg=float(up_axis_angle(out["rotation"], batch["rotation"]).median()),
-            geodesic_median_deg=float(geodesic_angle(out["rotation"], batch["rotation"]).median()),
-            canonical_cd_l2=float(chamfer_l2(out["canonical"], batch["full"]).mean()),
-        )
+        scale = batch["scale"][:, None, None]
+        metrics = dict(posed_cd_x1e3=1e3 * float(chamfer_l2(out["output"] / scale, batch["full_observed"] / scale).mean()))
+        if "rotation" in out:
+            metrics.update(
+                z_median_deg=float(up_axis_angle(out["rotation"], batch["rotation"]).median()),
+                geodesic_median_deg=float(geodesic_angle(out["rotation"], batch["rotation"]).median()),
+                canonical_cd_l2=float(chamfer_l2(out["canonical"], batch["full"]).mean()),
+            )
+        return metrics

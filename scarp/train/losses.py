@@ -90,3 +90,13 @@ def scarp_losses(out: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], *
     total = shape + rotation_loss + axes + translation + orthonormality + scale
     return dict(total=total, shape=shape, rotation=rotation_loss, axes=axes, translation=translation,
                 orthonormality=orthonormality, scale=scale)
+
+
+def completion_losses(out: dict[str, torch.Tensor], batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """Shape loss of a baseline that completes in the observed frame: DCD + CD-L2 against the
+    full shape in the observed pose, both centred on the input and divided by the true scale."""
+    centre, scale = out["centre"][:, None], batch["scale"][:, None, None]
+    pred = (out["output"] - centre) / scale
+    truth = (batch["full_observed"] - centre) / scale
+    shape = density_aware_chamfer(pred, truth).mean() + chamfer_l2(pred, truth).mean()
+    return dict(total=shape, shape=shape)
