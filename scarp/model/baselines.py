@@ -15,9 +15,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from scarp.model.network import ScarpConfig
-from scarp.model.pointnet2 import PointNet2
-from scarp.model.treegcn import TreeGCN
+from scarp.model.network import ScarpConfig, shape_parts
+from scarp.model.ops import normalise
 
 REACH = 3.0
 """Outputs lie within ±REACH input extents (RMS radii) of the input's centre: a partial's RMS radius
@@ -58,12 +57,7 @@ class ShapeOnly(nn.Module):
         if frame not in ("observed", "pca"):
             raise ValueError(f"frame must be observed or pca, not {frame!r}")
         self.config, self.frame = config, frame
-        self.shape = PointNet2(config.shape_features, config.pointnet_width,
-                               (config.input_points // 2, config.input_points // 8))
-        width = config.generator_features[0]
-        self.fusion = nn.Sequential(nn.Linear(config.shape_features, 2 * width), nn.ReLU(),
-                                    nn.Linear(2 * width, width))
-        self.generator = TreeGCN(config.generator_features, config.generator_degrees)
+        self.shape, self.fusion, self.generator = shape_parts(config, 0)
 
     @property
     def output_points(self) -> int:
@@ -71,9 +65,7 @@ class ShapeOnly(nn.Module):
 
     def forward(self, points: torch.Tensor) -> dict[str, torch.Tensor]:
         """points: (B, N, 3) observed → dict with ``output`` (B, M, 3), ``centre``, ``extent``."""
-        centre = points.mean(dim=1)
-        extent = (points - centre[:, None]).square().sum(-1).mean(-1).sqrt().clamp_min(1e-12)
-        x = (points - centre[:, None]) / extent[:, None, None]
+        centre, extent, x = normalise(points)
         frame = pca_frame(x) if self.frame == "pca" else torch.eye(3, dtype=x.dtype).expand(len(x), 3, 3)
         local = REACH * torch.tanh(self.generator(self.fusion(self.shape(x @ frame))))
         output = centre[:, None] + extent[:, None, None] * local @ frame.transpose(1, 2)

@@ -49,6 +49,15 @@ class ScarpConfig:
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
 
 
+def shape_parts(config: ScarpConfig, code: int) -> tuple[PointNet2, nn.Sequential, TreeGCN]:
+    """PointNet++, the fusion MLP (its input: the PointNet++ features and ``code`` more) and the generator."""
+    shape = PointNet2(config.shape_features, config.pointnet_width, (config.input_points // 2, config.input_points // 8))
+    width = config.generator_features[0]
+    # Non-linear fusion, as the paper describes (the original code's was linear).
+    fusion = nn.Sequential(nn.Linear(config.shape_features + code, 2 * width), nn.ReLU(), nn.Linear(2 * width, width))
+    return shape, fusion, TreeGCN(config.generator_features, config.generator_degrees)
+
+
 class Scarp(nn.Module):
     """The SCARP network.
 
@@ -60,13 +69,7 @@ class Scarp(nn.Module):
         super().__init__()
         self.config = config
         self.pose = PoseEncoder(config.pose_widths, config.pose_levels, config.neighbours, config.code)
-        self.shape = PointNet2(config.shape_features, config.pointnet_width,
-                               (config.input_points // 2, config.input_points // 8))
-        width = config.generator_features[0]
-        # Non-linear fusion, as the paper describes (the original code's was linear).
-        self.fusion = nn.Sequential(nn.Linear(config.shape_features + config.code, 2 * width), nn.ReLU(),
-                                    nn.Linear(2 * width, width))
-        self.generator = TreeGCN(config.generator_features, config.generator_degrees)
+        self.shape, self.fusion, self.generator = shape_parts(config, config.code)
 
     @property
     def output_points(self) -> int:

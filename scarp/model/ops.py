@@ -8,6 +8,20 @@ from __future__ import annotations
 import torch
 
 
+def normalise(points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Centre clouds on their mean and divide by their RMS radius.
+
+    Args:
+        points: (B, N, 3).
+
+    Returns:
+        centre (B, 3), extent (B,) and the normalised points (B, N, 3).
+    """
+    centre = points.mean(dim=1)
+    extent = (points - centre[:, None]).square().sum(-1).mean(-1).sqrt().clamp_min(1e-12)
+    return centre, extent, (points - centre[:, None]) / extent[:, None, None]
+
+
 def farthest_point_sample(points: torch.Tensor, count: int) -> torch.Tensor:
     """Indices of ``count`` points chosen by farthest-point sampling.
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from scarp.model.ops import farthest_point_sample, gather, knn
+from scarp.model.ops import farthest_point_sample, gather, knn, normalise
 
 
 class PointConvolution(nn.Module):
@@ -113,9 +113,7 @@ class PoseEncoder(nn.Module):
             pooled vectors (shift in units of the extent), ``log_scale`` (B,)
             and ``code`` (B, code) invariants.
         """
-        centre = points.mean(dim=1)
-        extent = (points - centre[:, None]).square().sum(-1).mean(-1).sqrt().clamp_min(1e-12)
-        x = (points - centre[:, None]) / extent[:, None, None]
+        centre, extent, x = normalise(points)
         features = torch.cat([torch.ones_like(x[..., :1]), x], dim=-1)
         source = x
         for count, conv in zip(self.levels, self.convolutions):
