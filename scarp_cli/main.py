@@ -438,5 +438,24 @@ def eval_command(
     _say(f"{summary['samples']} {summary['category']} records of split {summary['split']}")
 
 
+@app.command("export")
+@_handle_errors
+def export_command(
+    run: Annotated[str, typer.Argument(help="Run folder written by `scarp train`.")],
+    evaluation: Annotated[str, typer.Option("--eval", help="JSON file written by `scarp eval --json` for this run.")],
+    out: Annotated[str, typer.Option("--out", help="Weights folder.")] = "weights",
+) -> None:
+    """Ship a trained run as <out>/<category>.safetensors with its JSON card (config, data, figures, sha256)."""
+    from pathlib import Path
+
+    from scarp.train.export import export_weights
+
+    try:
+        summary = json.loads(Path(evaluation).read_text())
+    except (OSError, ValueError) as error:
+        raise ScarpError(f"{evaluation}: cannot read the evaluation JSON ({error})") from None
+    _say(f"wrote {export_weights(run=run, evaluation=summary, out=out)}")
+
+
 if __name__ == "__main__":
     app()

@@ -114,6 +114,12 @@ def test_training_smoke_and_resume(tmp_path):
     for method in ("partial", "naive", "multistage"):
         assert set(summary[method]) == {"cd_x1e3", "cd_x1e3_median", "fscore", "fscore_median"}
 
+    from scarp.train.export import export_weights, sha256_of
+
+    card = json.loads(export_weights(run=tmp_path / "run", evaluation=summary, out=tmp_path / "weights").read_text())
+    assert card["sha256"] == sha256_of(tmp_path / "weights" / "mug.safetensors")
+    assert card["training"]["steps"] == 5 and card["evaluation"]["samples"] == 6 and card["kind"] == "scarp"
+
 
 def test_pca_frame_is_a_deterministic_proper_rotation():
     from scarp.model import pca_frame
