@@ -1,0 +1,148 @@
+"""``scarp.Completer``: complete and pose point clouds with a trained model, no CLI needed.
+
+>>> from scarp import Completer
+>>> completer = Completer.from_pretrained("mug")     # doctest: +SKIP
+>>> result = completer.complete(points)              # points: (N, 3), any units, pose and position
+>>> result.points, result.rotation, result.scale     # doctest: +SKIP
+
+Inputs are resampled to the network's size by farthest-point sampling,
+which keeps the extreme points and so the input's extent. They are centred
+and scaled in float64 before the network sees them, so millimetres,
+kilometres and far-off positions give the same completion up to that
+similarity transform.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from scarp.errors import ScarpError
+
+MIN_POINTS = 64
+SCORE_RADIUS = 0.02
+"""Observed points within this distance (in units of the predicted scale) of the completion count as explained."""
+
+
+@dataclass(frozen=True)
+class Completion:
+    """The result for one cloud.
+
+    Attributes:
+        points: (M, 3) completion in the input's frame and units.
+        canonical: (M, 3) completion in the canonical frame (unit max radius).
+        rotation: (3, 3) R, translation: (3,) t, scale: s, with ``points = s canonical Rᵀ + t``.
+        category: the model's category.
+        score: fraction of the observed points within 0.02 s of the completion (1 = all explained).
+    """
+
+    points: np.ndarray
+    canonical: np.ndarray
+    rotation: np.ndarray
+    translation: np.ndarray
+    scale: float
+    category: str
+    score: float
+
+
+class Completer:
+    """A trained model ready for inference.
+
+    Use :meth:`from_pretrained` or :meth:`load`; then :meth:`complete`.
+    """
+
+    def __init__(self, model, category: str, card: dict):
+        self.model = model.eval()
+        self.category = category
+        self.card = card
+
+    @classmethod
+    def from_pretrained(cls, category: str, *, folder: str | os.PathLike | None = None) -> "Completer":
+        """The installed model of a category (``weights/<category>.safetensors``)."""
+        from scarp.inference.weights import weights_folder
+
+        folder = Path(folder) if folder else weights_folder()
+        card = folder / f"{category}.json"
+        if not card.is_file():
+            available = sorted(p.stem for p in folder.glob("*.json")) if folder.is_dir() else []
+            raise ScarpError(f"no installed model for {category!r} in {folder}; installed: {', '.join(available) or 'none'}")
+        return cls.load(card)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "Completer":
+        """Load weights: a card ``.json``, the ``.safetensors`` beside one, or a ``scarp train`` run folder."""
+        from safetensors.torch import load_file
+
+        from scarp.model import ScarpConfig, build_model
+
+        path = Path(path)
+        if path.is_dir():
+            from scarp.train.evaluate import load_run
+
+            model, saved = load_run(path)
+            return cls(model, saved["category"], dict(saved, path=str(path)))
+        from scarp.inference.weights import read_card
+
+        card = read_card(path)
+        if card.get("kind") != "scarp":
+            raise ScarpError(f"{path}: holds a {card.get('kind')} model; only scarp models complete and pose")
+        model = build_model("scarp", ScarpConfig.from_dict(card["config"]))
+        try:
+            model.load_state_dict(load_file(card["path"]))
+        except (RuntimeError, OSError) as error:
+            raise ScarpError(f"{card['path']}: does not fit the config of its card ({str(error)[:200]})") from None
+        return cls(model, card["category"], card)
+
+    def complete(self, points: np.ndarray | Sequence[np.ndarray]) -> Completion | list[Completion]:
+        """Complete one cloud (N, 3) or a batch: a (B, N, 3) array or a list of (N_i, 3) arrays.
+
+        Raises:
+            ScarpError: fewer than 64 points, all points identical, or non-finite values.
+        """
+        import torch
+
+        from scarp.model.ops import farthest_point_sample, gather
+
+        single = isinstance(points, np.ndarray) and points.ndim == 2
+        clouds = [points] if single else list(points)
+        size = self.model.config.input_points
+        inputs, frames = [], []
+        for k, cloud in enumerate(clouds):
+            cloud = np.asarray(cloud, dtype=np.float64)
+            if cloud.ndim != 2 or cloud.shape[1] != 3:
+                raise ScarpError(f"cloud {k}: expected (N, 3) points, got shape {cloud.shape}")
+            if len(cloud) < MIN_POINTS:
+                raise ScarpError(f"cloud {k}: {len(cloud)} points; completion needs at least {MIN_POINTS}")
+            if not np.isfinite(cloud).all():
+                raise ScarpError(f"cloud {k}: has NaN or Inf coordinates")
+            centre = cloud.mean(axis=0)
+            extent = np.sqrt(((cloud - centre) ** 2).sum(axis=1).mean())
+            if not extent > 1e-12 * max(1.0, np.abs(centre).max()):
+                raise ScarpError(f"cloud {k}: all points are identical; there is no shape to complete")
+            local = torch.from_numpy(((cloud - centre) / extent).astype(np.float32))[None]
+            if len(cloud) > size:
+                local = gather(local, farthest_point_sample(local, size))
+            elif len(cloud) < size:
+                # Too few points: repeat some; FPS order keeps the spread even.
+                order = farthest_point_sample(local, len(cloud))[0]
+                local = local[:, order[np.arange(size) % len(cloud)]]
+            inputs.append(local)
+            frames.append((cloud, centre, extent))
+        with torch.no_grad():
+            out = {k: v.double().numpy() for k, v in self.model(torch.cat(inputs)).items()}
+        results = [self._result(out, j, *frame) for j, frame in enumerate(frames)]
+        return results[0] if single else results
+
+    def _result(self, out: dict, j: int, cloud: np.ndarray, centre: np.ndarray, extent: float) -> Completion:
+        from scipy.spatial import cKDTree
+
+        points = out["output"][j] * extent + centre
+        scale = float(out["scale"][j] * extent)
+        distance = cKDTree(points).query(cloud, k=1)[0]
+        return Completion(points=points, canonical=out["canonical"][j], rotation=out["rotation"][j],
+                          translation=out["translation"][j] * extent + centre, scale=scale, category=self.category,
+                          score=float(np.mean(distance < SCORE_RADIUS * scale)))

@@ -1,0 +1,55 @@
+"""Installed model weights: ``<category>.safetensors`` beside its ``<category>.json`` card.
+
+The default folder is ``weights/`` at the top of the scarp checkout, or
+``$SCARP_WEIGHTS``. Weights load without pickle (safetensors), and a
+missing card or a sha256 that does not match the card is an error.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from scarp.errors import ScarpError
+
+
+def weights_folder() -> Path:
+    """``$SCARP_WEIGHTS``, or the ``weights/`` folder beside the installed package."""
+    if os.environ.get("SCARP_WEIGHTS"):
+        return Path(os.environ["SCARP_WEIGHTS"])
+    return Path(__file__).resolve().parents[2] / "weights"
+
+
+def read_card(path: str | os.PathLike, *, verify: bool = True) -> dict:
+    """The card of a weights file, checked against the file's sha256.
+
+    Args:
+        path: a card ``.json``, or the ``.safetensors`` beside one.
+        verify: compare the sha256 of the weights with the card's.
+
+    Returns:
+        The card, with ``path`` set to the weights file.
+    """
+    from scarp.train.export import sha256_of
+
+    path = Path(path)
+    card_path = path if path.suffix == ".json" else path.with_suffix(".json")
+    if not card_path.is_file():
+        raise ScarpError(f"{path}: no card {card_path.name} beside it; weights need their card (see weights/README.md)")
+    try:
+        card = json.loads(card_path.read_text())
+        weights = card_path.parent / card["weights"]
+    except (ValueError, KeyError) as error:
+        raise ScarpError(f"{card_path}: not a scarp weights card ({error})") from None
+    if not weights.is_file():
+        raise ScarpError(f"{card_path}: its weights file {weights.name} is missing")
+    if verify and sha256_of(weights) != card.get("sha256"):
+        raise ScarpError(f"{weights}: sha256 does not match its card; the file is corrupt or was replaced")
+    return dict(card, path=str(weights))
+
+
+def installed_models(folder: str | os.PathLike | None = None) -> list[dict]:
+    """The cards of every model in the weights folder, checksums verified."""
+    folder = Path(folder) if folder else weights_folder()
+    return [read_card(card) for card in sorted(folder.glob("*.json"))] if folder.is_dir() else []

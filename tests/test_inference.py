@@ -1,0 +1,133 @@
+"""Completer API and the complete / pose / canonicalize commands, with a small random model."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("e3nn")
+
+from conftest import run_scarp  # noqa: E402
+from scarp import Completer, ScarpError  # noqa: E402
+from scarp.io import read_points, write_points  # noqa: E402
+from scarp.model import Scarp, ScarpConfig  # noqa: E402
+
+SMALL = ScarpConfig(input_points=64, pose_levels=(32, 16, 8), pose_widths=(8, 4, 2), neighbours=8, code=16,
+                    shape_features=32, pointnet_width=8, generator_features=(32, 32, 16, 3),
+                    generator_degrees=(2, 4, 8))
+
+
+@pytest.fixture(scope="module")
+def weights(tmp_path_factory):
+    from safetensors.torch import save_file
+
+    from scarp.train.export import sha256_of
+
+    folder = tmp_path_factory.mktemp("weights")
+    torch.manual_seed(0)
+    save_file(Scarp(SMALL).state_dict(), str(folder / "mug.safetensors"))
+    card = dict(category="mug", kind="scarp", weights="mug.safetensors", sha256=sha256_of(folder / "mug.safetensors"),
+                parameters=0, config=SMALL.to_dict(), evaluation={"scarp": {"cd_x1e3": 1.0}})
+    (folder / "mug.json").write_text(json.dumps(card))
+    return folder
+
+
+@pytest.fixture
+def env(weights, monkeypatch):
+    monkeypatch.setenv("SCARP_WEIGHTS", str(weights))
+    return dict(os.environ)
+
+
+def _cloud(seed=0, n=300):
+    rng = np.random.default_rng(seed)
+    return rng.normal(size=(n, 3)) * [0.05, 0.03, 0.02]
+
+
+def test_completion_is_consistent_with_its_pose(env):
+    result = Completer.from_pretrained("mug").complete(_cloud())
+    assert result.points.shape == (64, 3) and result.category == "mug" and 0 <= result.score <= 1
+    expected = result.scale * result.canonical @ result.rotation.T + result.translation
+    np.testing.assert_allclose(result.points, expected, atol=1e-6)
+
+
+@pytest.mark.parametrize("factor,shift", [(1e3, 0.0), (1e-3, 0.0), (1.0, 1e4)])
+def test_units_and_position_do_not_change_the_completion(env, factor, shift):
+    completer = Completer.from_pretrained("mug")
+    x = _cloud(1)
+    a, b = completer.complete(x), completer.complete(factor * x + shift)
+    np.testing.assert_allclose(b.points, factor * a.points + shift, rtol=1e-5, atol=1e-5 * factor)
+    np.testing.assert_allclose(b.scale, factor * a.scale, rtol=1e-5)
+    np.testing.assert_allclose(b.canonical, a.canonical, atol=1e-5)
+
+
+def test_batches_and_sizes(env):
+    completer = Completer.from_pretrained("mug")
+    results = completer.complete([_cloud(2, 64), _cloud(3, 1000)])
+    assert len(results) == 2 and all(r.points.shape == (64, 3) for r in results)
+
+
+@pytest.mark.parametrize("cloud,words", [(np.zeros((30, 3)), "at least 64"), (np.ones((100, 3)), "identical")])
+def test_unusable_inputs_are_rejected(env, cloud, words):
+    with pytest.raises(ScarpError, match=words):
+        Completer.from_pretrained("mug").complete(cloud)
+
+
+def test_checksum_and_card_are_enforced(weights, tmp_path):
+    import shutil
+
+    shutil.copy(weights / "mug.safetensors", tmp_path / "mug.safetensors")
+    with pytest.raises(ScarpError, match="no card"):
+        Completer.load(tmp_path / "mug.safetensors")
+    card = json.loads((weights / "mug.json").read_text())
+    (tmp_path / "mug.json").write_text(json.dumps(dict(card, sha256="0" * 64)))
+    with pytest.raises(ScarpError, match="sha256"):
+        Completer.load(tmp_path / "mug.json")
+
+
+def test_cli_complete_file_folder_and_pipe(env, tmp_path):
+    scans = tmp_path / "scans"
+    (scans / "shelf").mkdir(parents=True)
+    write_points(scans / "a.ply", _cloud(4))
+    write_points(scans / "shelf" / "b.pcd", _cloud(5))
+    done = run_scarp("complete", str(scans / "a.ply"), "-o", str(tmp_path / "one.ply"), "--category", "mug",
+                     "--pose-json")
+    assert done.returncode == 0, done.stderr
+    assert read_points(tmp_path / "one.ply").points.shape == (64, 3)
+    assert set(json.loads((tmp_path / "one.ply.pose.json").read_text())) >= {"rotation", "quaternion", "scale"}
+    done = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"), "--merge")
+    assert done.returncode == 0, done.stderr
+    assert read_points(tmp_path / "out" / "shelf" / "b.pcd").points.shape == (64 + 300, 3)
+    again = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"), "--skip-existing")
+    assert again.returncode == 0 and "2 skipped" in again.stderr.decode()
+    piped = run_scarp("complete", "-", "-o", "-", "--format", "ply", stdin=(scans / "a.ply").read_bytes())
+    assert piped.returncode == 0 and piped.stdout.startswith(b"ply")
+
+
+def test_cli_complete_reports_failures_and_exits_1(env, tmp_path):
+    scans = tmp_path / "scans"
+    scans.mkdir()
+    write_points(scans / "good.ply", _cloud(6))
+    write_points(scans / "tiny.ply", _cloud(7, 10))
+    done = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"))
+    assert done.returncode == 1
+    assert "tiny.ply" in done.stderr.decode() and "1 completed" in done.stderr.decode()
+    assert (tmp_path / "out" / "good.ply").exists() and not (tmp_path / "out" / "tiny.ply").exists()
+
+
+def test_cli_pose_json_and_canonicalize(env, tmp_path):
+    write_points(tmp_path / "a.ply", _cloud(8))
+    done = run_scarp("pose", str(tmp_path / "a.ply"), "--json")
+    record = json.loads(done.stdout)
+    assert list(record) == ["file", "rotation", "quaternion", "translation", "scale", "matrix", "category", "score"]
+    matrix = np.array(record["matrix"])
+    np.testing.assert_allclose(matrix[:3, :3], record["scale"] * np.array(record["rotation"]), atol=1e-9)
+    done = run_scarp("canonicalize", str(tmp_path / "a.ply"), "-o", str(tmp_path / "c.ply"), "--completed")
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "c.ply").exists() and (tmp_path / "c_completed.ply").exists()
+
+
+def test_cli_models_lists_installed(env):
+    done = run_scarp("models", "--json")
+    assert json.loads(done.stdout.decode().splitlines()[0])["category"] == "mug"
