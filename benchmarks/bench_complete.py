@@ -1,0 +1,45 @@
+"""`scarp complete` throughput over a folder, and one file from a cold start, as whole processes.
+
+Needs installed weights (``scarp models``). Run on demand, not in CI:
+
+    python benchmarks/bench_complete.py [--files 1000] [--category mug]
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--files", type=int, default=1000)
+    parser.add_argument("--category", default="mug")
+    parser.add_argument("--example", default=str(Path(__file__).parents[1] / "examples" / "mug_partial.ply"))
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as folder:
+        scans = Path(folder, "scans")
+        scans.mkdir()
+        for k in range(args.files):
+            shutil.copy(args.example, scans / f"scan_{k:05d}.ply")
+        start = time.perf_counter()
+        subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out")), "--category", args.category],
+                       check=True, capture_output=True)
+        seconds = time.perf_counter() - start
+        print(f"folder of {args.files}: {seconds:.1f} s, {args.files / seconds:.1f} files/s (target 30)")
+        start = time.perf_counter()
+        subprocess.run(["scarp", "complete", args.example, "-o", str(Path(folder, "one.ply")), "--category",
+                        args.category], check=True, capture_output=True)
+        cold = time.perf_counter() - start
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "pass"], check=True)
+        print(f"one file, whole process: {cold:.2f} s (target 4 s; bare python {time.perf_counter() - start:.2f} s)")
+
+
+if __name__ == "__main__":
+    main()
