@@ -152,20 +152,19 @@ class Viewer:
             eye = translation + scale * distance * direction
             if self.config.method == "raycast":
                 resolution = self.config.resolution
-                hits, ranges = self._cast(rotation, translation, scale, eye, rng, resolution)
+                hits = self._cast(rotation, translation, scale, eye, rng, resolution)
                 if 0 < len(hits) < self.config.n_partial:
                     # A thin object covers few pixels: look again with a denser sensor, same pose.
                     resolution = int(min(4 * resolution, resolution * np.sqrt(1.3 * self.config.n_partial / len(hits))))
-                    hits, ranges = self._cast(rotation, translation, scale, eye, rng, resolution + 1)
+                    hits = self._cast(rotation, translation, scale, eye, rng, resolution + 1)
             else:
                 normal = rng.normal(size=3)
                 hits = full[full @ normal > 0]
-                ranges = None
             if len(hits) >= self.config.n_partial:
                 keep = rng.choice(len(hits), self.config.n_partial, replace=False)
                 canonical = hits[keep]
                 observed = apply_pose(canonical, rotation, translation, scale)
-                if ranges is not None and self.config.range_noise > 0:
+                if self.config.method == "raycast" and self.config.range_noise > 0:
                     # Range noise moves each point along its ray.
                     ray = observed - eye
                     observed = eye + ray * (1 + self.config.range_noise * rng.normal(size=(len(ray), 1)))
@@ -173,7 +172,8 @@ class Viewer:
         raise ScarpError(f"no view with {self.config.n_partial} points in {self.config.max_tries} tries; "
                          "raise the resolution or lower n_partial")
 
-    def _cast(self, rotation, translation, scale, eye, rng, resolution: int) -> tuple[np.ndarray, np.ndarray]:
+    def _cast(self, rotation, translation, scale, eye, rng, resolution: int) -> np.ndarray:
+        """Canonical-frame hits (K, 3) of a resolution² pinhole image from ``eye`` (observed frame)."""
         import open3d as o3d
 
         eye_c = (eye - translation) @ rotation / scale
@@ -192,7 +192,7 @@ class Viewer:
         t_hit = self._scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()
         hit = np.isfinite(t_hit)
         rays, t_hit = rays[hit].astype(np.float64), t_hit[hit].astype(np.float64)
-        return rays[:, :3] + rays[:, 3:] * t_hit[:, None], t_hit
+        return rays[:, :3] + rays[:, 3:] * t_hit[:, None]
 
     def distance_to_surface(self, points: np.ndarray) -> np.ndarray:
         """(N,) unsigned distance of canonical points (N, 3) to the mesh."""
