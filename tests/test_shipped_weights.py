@@ -1,0 +1,30 @@
+"""The shipped weights on the README's example: a real mug, never trained on."""
+
+import pytest
+
+pytest.importorskip("torch")
+pytest.importorskip("e3nn")
+
+from conftest import REPO, run_scarp  # noqa: E402
+from scarp import Completer  # noqa: E402
+from scarp.io import read_points  # noqa: E402
+from scarp.metrics import chamfer_distance  # noqa: E402
+
+EXAMPLES = REPO / "examples"
+
+
+@pytest.mark.slow
+def test_completion_is_closer_to_the_full_mug_than_the_partial_view():
+    completer = Completer.from_pretrained("mug", folder=REPO / "weights")
+    partial = read_points(EXAMPLES / "mug_partial.ply").points
+    full = read_points(EXAMPLES / "mug_full.ply").points
+    result = completer.complete(partial)
+    assert chamfer_distance(result.points, full) < chamfer_distance(partial, full)
+
+
+@pytest.mark.slow
+def test_readme_main_job(tmp_path):
+    done = run_scarp("complete", str(EXAMPLES / "mug_partial.ply"), "-o", str(tmp_path / "mug_full.ply"),
+                     cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert len(read_points(tmp_path / "mug_full.ply").points) == 1024
