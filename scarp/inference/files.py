@@ -9,7 +9,6 @@ the list of failures.
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterator, Sequence
@@ -120,6 +119,7 @@ def complete_files(*, inputs: Sequence[str], out: str, category: str = "auto", w
                    progress: Callable[[int], None] | None = None) -> Summary:
     """Complete every input and write one output each (see the module docstring)."""
     from scarp.io import format_of, write_points
+    from scarp.io.atomic import atomic_write
 
     if skip_existing and overwrite:
         raise ScarpError("--skip-existing and --overwrite contradict each other; choose one")
@@ -173,8 +173,6 @@ def complete_files(*, inputs: Sequence[str], out: str, category: str = "auto", w
                 write_points("-" if out == "-" else path, points, format=format)
                 if pose_json and out != "-":
                     sidecar = path.with_suffix(path.suffix + ".pose.json")
-                    from scarp.io.atomic import atomic_write
-
                     record = json.dumps(pose_record(item.source, result), indent=2).encode()
                     atomic_write(sidecar, lambda stream: stream.write(record))
                 summary.done += 1

@@ -6,7 +6,7 @@ Row vectors throughout: the output is ``X_o = s′ · X′ @ R′ᵀ + t′``.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import torch
 from torch import nn
