@@ -484,6 +484,7 @@ def complete_command(
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace outputs that exist.")] = False,
     glob: GlobOpt = "*",
     sample: SampleOpt = None,
+    workers: Annotated[int, typer.Option("--workers", help="Threads reading the input files.")] = 1,
 ) -> None:
     """Complete partial point clouds: the whole object, in the pose and units it was observed in.
 
@@ -495,7 +496,7 @@ def complete_command(
         task = progress.add_task("complete", total=None)
         summary = complete_files(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
                                  format=format, pose_json=pose_json, skip_existing=skip_existing,
-                                 overwrite=overwrite, glob=glob, sample=sample,
+                                 overwrite=overwrite, glob=glob, sample=sample, workers=workers,
                                  progress=lambda k: progress.advance(task, k))
     _finish_batch(summary, "completed")
 

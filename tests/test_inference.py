@@ -96,7 +96,7 @@ def test_cli_complete_file_folder_and_pipe(env, tmp_path):
     assert done.returncode == 0, done.stderr
     assert read_points(tmp_path / "one.ply").points.shape == (64, 3)
     assert set(json.loads((tmp_path / "one.ply.pose.json").read_text())) >= {"rotation", "quaternion", "scale"}
-    done = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"), "--merge")
+    done = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"), "--merge", "--workers", "2")
     assert done.returncode == 0, done.stderr
     assert read_points(tmp_path / "out" / "shelf" / "b.pcd").points.shape == (64 + 300, 3)
     again = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"), "--skip-existing")

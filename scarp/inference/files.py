@@ -9,6 +9,7 @@ the list of failures.
 from __future__ import annotations
 
 import json
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterator, Sequence
@@ -103,26 +104,36 @@ def _batches(items: Sequence[Item], size: int = BATCH) -> Iterator[list[Item]]:
         yield list(items[start:start + size])
 
 
-def _load_batch(batch: list[Item], format: str | None, sample: int | None, summary: Summary):
-    loaded = []
-    for item in batch:
+def _load_batch(batch: list[Item], format: str | None, sample: int | None, summary: Summary, pool=None):
+    def attempt(item: Item):
         try:
-            loaded.append((item, _read(item, format, sample)))
+            return item, _read(item, format, sample), None
         except ScarpError as error:
-            summary.failures.append((item.source, str(error)))
+            return item, None, str(error)
+
+    loaded = []
+    for item, cloud, error in (pool.map(attempt, batch) if pool else map(attempt, batch)):
+        if error is None:
+            loaded.append((item, cloud))
+        else:
+            summary.failures.append((item.source, error))
     return loaded
 
 
 def complete_files(*, inputs: Sequence[str], out: str, category: str = "auto", weights: str | None = None,
                    merge: bool = False, format: str | None = None, pose_json: bool = False,
                    skip_existing: bool = False, overwrite: bool = False, glob: str = "*", sample: int | None = None,
-                   progress: Callable[[int], None] | None = None) -> Summary:
-    """Complete every input and write one output each (see the module docstring)."""
-    from scarp.io import format_of, write_points
-    from scarp.io.atomic import atomic_write
+                   workers: int = 1, progress: Callable[[int], None] | None = None) -> Summary:
+    """Complete every input and write one output each (see the module docstring).
+
+    ``workers`` threads read the files of each batch in parallel.
+    """
+    from scarp.io import format_of
 
     if skip_existing and overwrite:
         raise ScarpError("--skip-existing and --overwrite contradict each other; choose one")
+    if workers < 1:
+        raise ScarpError(f"--workers must be at least 1, not {workers}")
     items = expand_inputs(inputs, glob=glob)
     to_folder = len(items) > 1 or any(Path(i).is_dir() for i in inputs) or Path(out).is_dir()
     if to_folder and out == "-":
@@ -150,37 +161,51 @@ def complete_files(*, inputs: Sequence[str], out: str, category: str = "auto", w
             summary.failures.append((item.source, f"{path} exists; pass --overwrite or --skip-existing"))
             continue
         pending.append(item)
-    for batch in _batches(pending):
-        loaded = _load_batch(batch, format, sample, summary)
-        try:
-            results = best_completions(models, [cloud for _, cloud in loaded]) if loaded else []
-        except ScarpError:
-            results = []
-            for item, cloud in loaded:
-                try:
-                    results.append(best_completions(models, [cloud])[0])
-                except ScarpError as error:
-                    summary.failures.append((item.source, str(error)))
-                    results.append(None)
-        for (item, cloud), result in zip(loaded, results):
-            if result is None:
-                continue
-            points = np.vstack([result.points, cloud]) if merge else result.points
-            path = target(item)
+    pool = ThreadPoolExecutor(workers) if workers > 1 else None
+    try:
+        for batch in _batches(pending):
+            _complete_batch(batch, models, pool, summary, target=target, out=out, format=format, sample=sample,
+                            merge=merge, pose_json=pose_json)
+            if progress:
+                progress(len(batch))
+    finally:
+        if pool:
+            pool.shutdown()
+    return summary
+
+
+def _complete_batch(batch: list[Item], models: Sequence[Completer], pool, summary: Summary, *, target: Callable,
+                    out: str, format: str | None, sample: int | None, merge: bool, pose_json: bool) -> None:
+    from scarp.io import write_points
+    from scarp.io.atomic import atomic_write
+
+    loaded = _load_batch(batch, format, sample, summary, pool)
+    try:
+        results = best_completions(models, [cloud for _, cloud in loaded]) if loaded else []
+    except ScarpError:
+        # One bad cloud fails the whole batch: redo it cloud by cloud to find which.
+        results = []
+        for item, cloud in loaded:
             try:
-                if out != "-":
-                    path.parent.mkdir(parents=True, exist_ok=True)
-                write_points("-" if out == "-" else path, points, format=format)
-                if pose_json and out != "-":
-                    sidecar = path.with_suffix(path.suffix + ".pose.json")
-                    record = json.dumps(pose_record(item.source, result), indent=2).encode()
-                    atomic_write(sidecar, lambda stream: stream.write(record))
-                summary.done += 1
+                results.append(best_completions(models, [cloud])[0])
             except ScarpError as error:
                 summary.failures.append((item.source, str(error)))
-        if progress:
-            progress(len(batch))
-    return summary
+                results.append(None)
+    for (item, cloud), result in zip(loaded, results):
+        if result is None:
+            continue
+        points = np.vstack([result.points, cloud]) if merge else result.points
+        path = target(item)
+        try:
+            if out != "-":
+                path.parent.mkdir(parents=True, exist_ok=True)
+            write_points("-" if out == "-" else path, points, format=format)
+            if pose_json and out != "-":
+                record = json.dumps(pose_record(item.source, result), indent=2).encode()
+                atomic_write(path.with_suffix(path.suffix + ".pose.json"), lambda stream: stream.write(record))
+            summary.done += 1
+        except ScarpError as error:
+            summary.failures.append((item.source, str(error)))
 
 
 def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | None = None, glob: str = "*",
