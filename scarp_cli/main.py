@@ -261,7 +261,7 @@ def _view_config(*, n_partial: int, n_full: int, pose: str, method: str, resolut
                       range_noise=noise, dropout=dropout).check()
 
 
-def _counting_progress(total: int, label: str):
+def _counting_progress(label: str):
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     return Progress(TextColumn(label), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
@@ -292,7 +292,7 @@ def data_synth_command(
     view = _view_config(n_partial=n_partial, n_full=n_full, pose=pose, method=method, resolution=resolution,
                         noise=noise, dropout=dropout)
     recipe = Recipe(category=category, n=n, seed=seed, views_per_shape=views_per_shape, view=view).check()
-    with _counting_progress(n, f"synth {category}") as progress:
+    with _counting_progress(f"synth {category}") as progress:
         task = progress.add_task("synth", total=n)
         meta = synthesize(recipe=recipe, out=out, workers=workers, overwrite=overwrite,
                           progress=lambda k: progress.advance(task, k))
@@ -325,7 +325,7 @@ def data_from_meshes_command(
 
     view = _view_config(n_partial=n_partial, n_full=n_full, pose=pose, method=method, resolution=128, noise=0.0,
                         dropout=0.0)
-    with _counting_progress(0, f"meshes {category}") as progress:
+    with _counting_progress(f"meshes {category}") as progress:
         task = progress.add_task("meshes", total=None)
         meta = from_meshes(folder=folder, category_name=category, out=out, up=up, views=views, seed=seed,
                            split=split, view=view, workers=workers, overwrite=overwrite,
@@ -422,7 +422,7 @@ def eval_command(
     """
     from scarp.train.evaluate import METRICS, evaluate
 
-    with _counting_progress(0, "eval") as progress:
+    with _counting_progress("eval") as progress:
         task = progress.add_task("eval", total=limit or None)
         summary = evaluate(model=model, data=data, split=split, limit=limit, naive=naive, multistage=multistage,
                            progress=lambda k: progress.advance(task, k))
@@ -492,7 +492,7 @@ def complete_command(
     """
     from scarp.inference.files import complete_files
 
-    with _counting_progress(0, "complete") as progress:
+    with _counting_progress("complete") as progress:
         task = progress.add_task("complete", total=None)
         summary = complete_files(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
                                  format=format, pose_json=pose_json, skip_existing=skip_existing,

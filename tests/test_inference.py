@@ -23,7 +23,7 @@ SMALL = ScarpConfig(input_points=64, pose_levels=(32, 16, 8), pose_widths=(8, 4,
 def weights(tmp_path_factory):
     from safetensors.torch import save_file
 
-    from scarp.train.export import sha256_of
+    from scarp.inference.weights import sha256_of
 
     folder = tmp_path_factory.mktemp("weights")
     torch.manual_seed(0)

@@ -114,7 +114,8 @@ def test_training_smoke_and_resume(tmp_path):
     for method in ("partial", "naive", "multistage"):
         assert set(summary[method]) == {"cd_x1e3", "cd_x1e3_median", "fscore", "fscore_median"}
 
-    from scarp.train.export import export_weights, sha256_of
+    from scarp.inference.weights import sha256_of
+    from scarp.train.export import export_weights
 
     card = json.loads(export_weights(run=tmp_path / "run", evaluation=summary, out=tmp_path / "weights").read_text())
     assert card["sha256"] == sha256_of(tmp_path / "weights" / "mug.safetensors")

@@ -81,7 +81,7 @@ class Completer:
 
         path = Path(path)
         if path.is_dir():
-            from scarp.train.evaluate import load_run
+            from scarp.inference.weights import load_run
 
             model, saved = load_run(path)
             return cls(model, saved["category"], dict(saved, path=str(path)))

@@ -7,6 +7,7 @@ missing card or a sha256 that does not match the card is an error.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from pathlib import Path
@@ -21,6 +22,30 @@ def weights_folder() -> Path:
     return Path(__file__).resolve().parents[2] / "weights"
 
 
+def sha256_of(path: str | os.PathLike) -> str:
+    """Hex sha256 of a file, read in 1 MiB blocks."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as stream:
+        for block in iter(lambda: stream.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def load_run(folder: str | os.PathLike):
+    """The model of a run folder (``config.json`` + ``model.safetensors``), in eval mode, and its config."""
+    from safetensors.torch import load_file
+
+    from scarp.model import ScarpConfig, build_model
+
+    run = Path(folder)
+    if not (run / "config.json").is_file() or not (run / "model.safetensors").is_file():
+        raise ScarpError(f"{folder}: needs config.json and model.safetensors, as `scarp train` writes them")
+    saved = json.loads((run / "config.json").read_text())
+    model = build_model(saved["kind"], ScarpConfig.from_dict(saved["model"]))
+    model.load_state_dict(load_file(str(run / "model.safetensors")))
+    return model.eval(), saved
+
+
 def read_card(path: str | os.PathLike, *, verify: bool = True) -> dict:
     """The card of a weights file, checked against the file's sha256.
 
@@ -31,8 +56,6 @@ def read_card(path: str | os.PathLike, *, verify: bool = True) -> dict:
     Returns:
         The card, with ``path`` set to the weights file.
     """
-    from scarp.train.export import sha256_of
-
     path = Path(path)
     card_path = path if path.suffix == ".json" else path.with_suffix(".json")
     if not card_path.is_file():

@@ -119,12 +119,7 @@ def read_mesh(path: str | os.PathLike, *, format: str | None = None) -> tuple[np
     fmt = format_of(path, format)
     name = str(path)
     with _open_input(path, name) as stream:
-        try:
-            result = fmt.read(stream, name)
-        except ScarpError:
-            raise
-        except Exception as error:  # noqa: BLE001 - any parser failure is the file's fault
-            raise ScarpError(f"{name}: not a valid {fmt.name.upper()} mesh ({_first_line(error)})") from None
+        result = _call_reader(fmt, stream, name)
     if not isinstance(result, tuple) or len(result[1]) == 0:
         raise ScarpError(f"{name}: the mesh has no faces")
     vertices, faces = result
@@ -135,9 +130,17 @@ def read_mesh(path: str | os.PathLike, *, format: str | None = None) -> tuple[np
     return np.asarray(vertices, dtype=np.float64), faces
 
 
-def _first_line(error: Exception) -> str:
-    text = str(error).strip()
-    return text.splitlines()[0] if text else type(error).__name__
+def _call_reader(fmt: Format, stream: BinaryIO, name: str):
+    try:
+        return fmt.read(stream, name)
+    except ScarpError:
+        raise
+    except MemoryError:
+        raise ScarpError(f"{name}: too large to read into memory") from None
+    except Exception as error:  # noqa: BLE001 - any parser failure is the file's fault
+        text = str(error).strip()
+        detail = text.splitlines()[0] if text else type(error).__name__
+        raise ScarpError(f"{name}: not a valid {fmt.name.upper()} file ({detail})") from None
 
 
 def read_bytes(data: bytes, *, format: str, name: str = "<bytes>", sample: int | None = None, seed: int = 0,
@@ -157,14 +160,7 @@ def read_bytes(data: bytes, *, format: str, name: str = "<bytes>", sample: int |
 
 def _parse(stream: BinaryIO, fmt: Format, name: str, *, sample: int | None, seed: int,
            min_points: int) -> PointCloud:
-    try:
-        result = fmt.read(stream, name)
-    except ScarpError:
-        raise
-    except MemoryError:
-        raise ScarpError(f"{name}: too large to read into memory") from None
-    except Exception as error:  # noqa: BLE001 - any parser failure is the file's fault
-        raise ScarpError(f"{name}: not a valid {fmt.name.upper()} file ({_first_line(error)})") from None
+    result = _call_reader(fmt, stream, name)
     if isinstance(result, tuple):
         vertices, faces = result
         if len(faces) == 0:

@@ -17,9 +17,7 @@ Baselines have no canonical frame or pose, so only the posed metrics apply.
 
 from __future__ import annotations
 
-import json
 import os
-from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -27,21 +25,6 @@ import numpy as np
 from scarp.errors import ScarpError
 
 METRICS = ("cd_x1e3", "fscore", "emd_x1e2", "rotation_deg", "z_axis_deg", "translation", "scale")
-
-
-def load_run(folder: str | os.PathLike):
-    """The model of a run folder (``config.json`` + ``model.safetensors``), in eval mode, and its config."""
-    from safetensors.torch import load_file
-
-    from scarp.model import ScarpConfig, build_model
-
-    run = Path(folder)
-    if not (run / "config.json").is_file() or not (run / "model.safetensors").is_file():
-        raise ScarpError(f"{folder}: needs config.json and model.safetensors, as `scarp train` writes them")
-    saved = json.loads((run / "config.json").read_text())
-    model = build_model(saved["kind"], ScarpConfig.from_dict(saved["model"]))
-    model.load_state_dict(load_file(str(run / "model.safetensors")))
-    return model.eval(), saved
 
 
 def _angles(rotation_pred: np.ndarray, rotation_true: np.ndarray) -> tuple[float, float]:
@@ -62,6 +45,7 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
 
     from scarp.data.records import load_split, read_meta
     from scarp.metrics import chamfer_distance, earth_movers_distance, fscore
+    from scarp.inference.weights import load_run
     from scarp.train.loop import network_inputs
 
     meta = read_meta(data)

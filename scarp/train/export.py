@@ -7,7 +7,6 @@ weights file, so a loader can refuse a file that does not match it.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -15,15 +14,8 @@ from pathlib import Path
 
 from scarp import __version__
 from scarp.errors import ScarpError
+from scarp.inference.weights import sha256_of
 from scarp.io.atomic import atomic_write
-
-
-def sha256_of(path: str | os.PathLike) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as stream:
-        for block in iter(lambda: stream.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.PathLike = "weights") -> Path:
