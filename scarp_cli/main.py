@@ -378,14 +378,17 @@ def train_command(
     lr: Annotated[float, typer.Option("--lr", help="Adam learning rate.")] = 1e-3,
     seed: Annotated[int, typer.Option("--seed", help="Seed of initialisation and batch order.")] = 0,
     baseline: Annotated[Optional[str], typer.Option("--baseline", help="Train a baseline instead: naive (no pose branch) or multistage (PCA frame).")] = None,
+    rotation_head: Annotated[str, typer.Option("--rotation-head", help="SCARP's rotation head, new runs only: axis (l=2 axis line and Gram-Schmidt) or svd (the paper's SVD of three vectors).")] = "axis",
 ) -> None:
     """Train SCARP (or a baseline) on a dataset: checkpoints every 2 minutes, resumable, one JSON line per logged step."""
     if device not in ("cpu", "cuda"):
         raise ScarpError(f"--device must be cpu or cuda, not {device!r}")
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from scarp.model import ScarpConfig
     from scarp.train.loop import TrainOptions, train
 
+    config = ScarpConfig(rotation_head=rotation_head)
     options = TrainOptions(batch=batch, lr=lr, max_minutes=max_minutes, max_steps=max_steps, seed=seed,
                            device=device)
     columns = (TextColumn("step {task.completed}"), BarColumn(), TimeElapsedColumn(), TextColumn("{task.description}"))
@@ -397,8 +400,8 @@ def train_command(
                             if k in row)
             progress.update(task, completed=step, description=text)
 
-        result = train(data=data, out=out, category=category, kind=baseline or "scarp", options=options,
-                       resume=resume, progress=report)
+        result = train(data=data, out=out, category=category, kind=baseline or "scarp", config=config,
+                       options=options, resume=resume, progress=report)
     pose = f", median z-axis error {result['z_median_deg']:.1f} deg" if "z_median_deg" in result else ""
     _say(f"step {result['step']}: validation posed CD x10^3 {result['posed_cd_x1e3']:.4g}{pose}; "
          f"model in {out}/model.safetensors")
@@ -413,6 +416,7 @@ def eval_command(
     limit: Annotated[int, typer.Option("--limit", help="Evaluate the first N records only (0: all).")] = 0,
     naive: Annotated[Optional[str], typer.Option("--naive", help="Run folder of baseline (b), `scarp train --baseline naive`.")] = None,
     multistage: Annotated[Optional[str], typer.Option("--multistage", help="Run folder of baseline (c), `scarp train --baseline multistage`.")] = None,
+    refine: Annotated[bool, typer.Option("--refine", help="Also score every learned method after the rigid ICP refinement of `scarp complete` (columns <method>+icp).")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Evaluate a trained model beside the baselines: (a) the partial input, (b) naive, (c) multi-stage.
@@ -425,7 +429,7 @@ def eval_command(
     with _counting_progress("eval") as progress:
         task = progress.add_task("eval", total=limit or None)
         summary = evaluate(model=model, data=data, split=split, limit=limit, naive=naive, multistage=multistage,
-                           progress=lambda k: progress.advance(task, k))
+                           refine=refine, progress=lambda k: progress.advance(task, k))
     if json_out:
         print(json.dumps(summary))
         return
@@ -460,6 +464,7 @@ def export_command(
 CategoryOpt = Annotated[str, typer.Option("--category", help="A category with installed weights, or auto: every installed model runs and the one whose completion explains the points best wins.")]
 WeightsOpt = Annotated[Optional[str], typer.Option("--weights", help="Your own model: a weights card (.json), its .safetensors, or a `scarp train` run folder.")]
 GlobOpt = Annotated[str, typer.Option("--glob", help="Files to take from folder inputs (searched recursively).")]
+RefineOpt = Annotated[bool, typer.Option("--refine/--no-refine", help="Move the completion rigidly onto the observed points (ICP) and correct the pose with it.")]
 
 
 def _finish_batch(summary, what: str) -> None:
@@ -485,6 +490,7 @@ def complete_command(
     glob: GlobOpt = "*",
     sample: SampleOpt = None,
     workers: Annotated[int, typer.Option("--workers", help="Threads reading the input files.")] = 1,
+    refine: RefineOpt = True,
 ) -> None:
     """Complete partial point clouds: the whole object, in the pose and units it was observed in.
 
@@ -497,7 +503,7 @@ def complete_command(
         summary = complete_files(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
                                  format=format, pose_json=pose_json, skip_existing=skip_existing,
                                  overwrite=overwrite, glob=glob, sample=sample, workers=workers,
-                                 progress=lambda k: progress.advance(task, k))
+                                 refine=refine, progress=lambda k: progress.advance(task, k))
     _finish_batch(summary, "completed")
 
 
@@ -511,13 +517,14 @@ def pose_command(
     format: FormatOpt = None,
     glob: GlobOpt = "*",
     sample: SampleOpt = None,
+    refine: RefineOpt = True,
 ) -> None:
     """Print the pose of each object: rotation, quaternion (w, x, y, z), translation, scale, 4x4 matrix."""
     from scarp.inference.files import Summary, pose_files
 
     summary = Summary()
     for record in pose_files(inputs=inputs, category=category, weights=weights, glob=glob, format=format,
-                             sample=sample, summary=summary):
+                             sample=sample, refine=refine, summary=summary):
         if json_out:
             print(json.dumps(record), flush=True)
         else:
@@ -538,12 +545,13 @@ def canonicalize_command(
     completed: Annotated[bool, typer.Option("--completed", help="Also write the canonical completion, as <out>_completed.")] = False,
     format: FormatOpt = None,
     sample: SampleOpt = None,
+    refine: RefineOpt = True,
 ) -> None:
     """Map the observed points into the category's canonical frame (centroid 0, unit radius, +z up, +x front)."""
     from scarp.inference.files import canonicalize_file
 
     record = canonicalize_file(input=input, out=out, category=category, weights=weights, completed=completed,
-                               format=format, sample=sample)
+                               format=format, sample=sample, refine=refine)
     _say(f"{record['category']} (score {record['score']:.3f}), scale {record['scale']:.6g}: wrote {out}")
 
 

@@ -1,4 +1,4 @@
-"""Pose helpers against their defining formulas, in float64."""
+"""Pose helpers against their defining formulas, and ICP against a naive reference, in float64."""
 
 import numpy as np
 
@@ -26,3 +26,61 @@ def test_apply_and_invert_pose(rng):
     np.testing.assert_allclose(invert_pose(x, r, t, s), q, atol=1e-12)
     homogeneous = np.c_[q, np.ones(len(q))] @ pose_matrix(r, t, s).T
     np.testing.assert_allclose(homogeneous[:, :3], x, atol=1e-12)
+
+
+def _naive_icp(source, target, max_distance, iterations):
+    """Reference ICP: brute-force nearest neighbours and an SVD Kabsch step, no early stop."""
+    rotation, translation = np.eye(3), np.zeros(3)
+    for _ in range(iterations):
+        moved = source @ rotation.T + translation
+        distance = np.linalg.norm(moved[:, None] - target[None], axis=-1)
+        nearest = distance.argmin(axis=1)
+        keep = distance[np.arange(len(source)), nearest] <= max_distance
+        a, b = source[keep], target[nearest[keep]]
+        a0, b0 = a - a.mean(axis=0), b - b.mean(axis=0)
+        u, _, vt = np.linalg.svd(b0.T @ a0)
+        d = np.sign(np.linalg.det(u @ vt))
+        rotation = u @ np.diag([1.0, 1.0, d]) @ vt
+        translation = b.mean(axis=0) - a.mean(axis=0) @ rotation.T
+    return rotation, translation
+
+
+def test_icp_matches_a_naive_reference_and_recovers_a_known_motion():
+    from scipy.spatial.transform import Rotation
+
+    from scarp.geometry import icp
+
+    rng = np.random.default_rng(3)
+    target = rng.normal(size=(400, 3)) * [1.0, 0.7, 0.4]
+    truth = Rotation.from_rotvec([0.08, -0.05, 0.1]).as_matrix()
+    offset = np.array([0.05, -0.02, 0.03])
+    # The source is part of the target, moved away by the inverse of (truth, offset).
+    source = (target[:250] - offset) @ truth
+    rotation, translation = icp(source, target, max_distance=0.5, iterations=60, tolerance=0.0)
+    reference = _naive_icp(source, target, 0.5, 60)
+    np.testing.assert_allclose(rotation, reference[0], atol=1e-9)
+    np.testing.assert_allclose(translation, reference[1], atol=1e-9)
+    np.testing.assert_allclose(rotation, truth, atol=1e-9)
+    np.testing.assert_allclose(translation, offset, atol=1e-9)
+
+
+def test_align_to_observed_moves_the_completion_onto_the_observation():
+    from scipy.spatial.transform import Rotation
+
+    from scarp.geometry import align_to_observed
+
+    rng = np.random.default_rng(4)
+    surface = rng.normal(size=(500, 3)) * [1.0, 0.6, 0.3]
+    observed = surface[:200]
+    error = Rotation.from_rotvec([0.0, 0.1, -0.06]).as_matrix()
+    completion = surface @ error.T + [0.04, 0.0, -0.03]
+    fix, shift = align_to_observed(completion, observed, max_distance=0.5, iterations=60)
+    np.testing.assert_allclose(completion @ fix.T + shift, surface, atol=1e-8)
+    assert np.allclose(fix @ fix.T, np.eye(3)) and np.linalg.det(fix) > 0
+
+
+def test_icp_without_pairs_in_reach_is_the_identity():
+    from scarp.geometry import icp
+
+    rotation, translation = icp(np.zeros((5, 3)), np.full((5, 3), 10.0), max_distance=1.0)
+    assert np.array_equal(rotation, np.eye(3)) and np.array_equal(translation, np.zeros(3))

@@ -45,8 +45,9 @@ def _cloud(seed=0, n=300):
     return rng.normal(size=(n, 3)) * [0.05, 0.03, 0.02]
 
 
-def test_completion_is_consistent_with_its_pose(env):
-    result = Completer.from_pretrained("mug").complete(_cloud())
+@pytest.mark.parametrize("refine", [True, False])
+def test_completion_is_consistent_with_its_pose(env, refine):
+    result = Completer.from_pretrained("mug", refine=refine).complete(_cloud())
     assert result.points.shape == (64, 3) and result.category == "mug" and 0 <= result.score <= 1
     expected = result.scale * result.canonical @ result.rotation.T + result.translation
     np.testing.assert_allclose(result.points, expected, atol=1e-6)
@@ -60,6 +61,18 @@ def test_units_and_position_do_not_change_the_completion(env, factor, shift):
     np.testing.assert_allclose(b.points, factor * a.points + shift, rtol=1e-5, atol=1e-5 * factor)
     np.testing.assert_allclose(b.scale, factor * a.scale, rtol=1e-5)
     np.testing.assert_allclose(b.canonical, a.canonical, atol=1e-5)
+
+
+def test_refinement_is_a_rigid_motion_of_the_network_output(env):
+    x = _cloud(4)
+    raw = Completer.from_pretrained("mug", refine=False).complete(x)
+    refined = Completer.from_pretrained("mug").complete(x)
+    fix = refined.rotation @ raw.rotation.T
+    shift = refined.translation - raw.translation @ fix.T
+    np.testing.assert_allclose(fix @ fix.T, np.eye(3), atol=1e-6)
+    np.testing.assert_allclose(raw.points @ fix.T + shift, refined.points, atol=1e-6)
+    np.testing.assert_allclose(refined.canonical, raw.canonical)
+    assert refined.scale == raw.scale
 
 
 def test_batches_and_sizes(env):

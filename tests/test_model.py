@@ -1,5 +1,6 @@
 """SCARP network: equivariance in float64 at initialisation and after training steps; a training smoke test."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -16,6 +17,7 @@ SMALL = ScarpConfig(input_points=64, pose_levels=(32, 16, 8), pose_widths=(8, 4,
                     shape_features=32, pointnet_width=8, generator_features=(32, 32, 16, 3),
                     generator_degrees=(2, 4, 8))
 TOLERANCE = 1e-4
+HEADS = pytest.mark.parametrize("head", ["axis", "svd"])
 
 
 def _rotation(rng):
@@ -39,14 +41,16 @@ def _check_equivariance(model, rng):
     assert torch.linalg.det(a["rotation"]).min() > 0
 
 
-def test_equivariance_at_initialisation():
+@HEADS
+def test_equivariance_at_initialisation(head):
     torch.manual_seed(0)
-    _check_equivariance(Scarp(SMALL), np.random.default_rng(0))
+    _check_equivariance(Scarp(dataclasses.replace(SMALL, rotation_head=head)), np.random.default_rng(0))
 
 
-def test_equivariance_after_training_steps():
+@HEADS
+def test_equivariance_after_training_steps(head):
     torch.manual_seed(1)
-    model = Scarp(SMALL)
+    model = Scarp(dataclasses.replace(SMALL, rotation_head=head))
     optimiser = torch.optim.Adam(model.parameters(), lr=1e-2)
     rng = np.random.default_rng(1)
     for _ in range(3):
@@ -55,10 +59,41 @@ def test_equivariance_after_training_steps():
         observed = full @ rotation.transpose(1, 2)
         batch = dict(full=full, rotation=rotation, translation=torch.zeros(4, 3), scale=torch.ones(4))
         losses = scarp_losses(model(observed), batch, symmetric=False)
+        assert all(torch.isfinite(v) for v in losses.values())
         optimiser.zero_grad()
         losses["total"].backward()
         optimiser.step()
     _check_equivariance(model, np.random.default_rng(2))
+
+
+def test_svd_head_returns_the_polar_factor():
+    from scarp.model.pose import rotation_from_frame
+
+    rng = np.random.default_rng(5)
+    rotations = torch.stack([_rotation(rng) for _ in range(8)])
+    a = torch.from_numpy(rng.normal(size=(8, 3, 3)))
+    spd = a @ a.transpose(1, 2) + 0.1 * torch.eye(3, dtype=torch.float64)
+    # R·P with P symmetric positive definite: the nearest rotation is R itself.
+    assert (rotation_from_frame(rotations @ spd) - rotations).abs().max() < 1e-9
+    reflected = rotations @ torch.diag(torch.tensor([1.0, 1.0, -1.0], dtype=torch.float64))
+    assert torch.linalg.det(rotation_from_frame(reflected)).min() > 0
+
+
+def test_unknown_rotation_head_is_a_clear_error():
+    from scarp.errors import ScarpError
+
+    with pytest.raises(ScarpError, match="rotation head"):
+        ScarpConfig(rotation_head="quaternion")
+
+
+def test_building_the_model_does_not_import_dynamo():
+    import subprocess
+    import sys
+
+    code = ("import sys, torch; from scarp.model import Scarp; Scarp(); "
+            "print('torch._dynamo' in sys.modules, torch.compiler.disable.__module__)")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.split() == ["False", "torch.compiler"]
 
 
 def test_farthest_point_sampling_commutes_with_rotation():

@@ -11,6 +11,7 @@ The 4x4 matrix of the pose is ``[[s R, t], [0, 1]]``, acting on column
 vectors ``[q, 1]``.
 """
 
+from scarp.geometry.registration import align_to_observed, icp
 from scarp.geometry.transforms import (
     apply_pose,
     invert_pose,
@@ -18,4 +19,4 @@ from scarp.geometry.transforms import (
     random_rotation,
 )
 
-__all__ = ["apply_pose", "invert_pose", "pose_matrix", "random_rotation"]
+__all__ = ["align_to_observed", "icp", "apply_pose", "invert_pose", "pose_matrix", "random_rotation"]

@@ -26,6 +26,8 @@ from scarp.errors import ScarpError
 MIN_POINTS = 64
 SCORE_RADIUS = 0.02
 """Observed points within this distance (in units of the predicted scale) of the completion count as explained."""
+REFINE_DISTANCE = 0.5
+"""ICP correspondence cut-off of the rigid refinement, in units of the input's RMS radius about its mean."""
 
 
 @dataclass(frozen=True)
@@ -53,16 +55,25 @@ class Completer:
     """A trained model ready for inference.
 
     Use :meth:`from_pretrained` or :meth:`load`; then :meth:`complete`.
+
+    Args:
+        model: the network, a :class:`~scarp.model.Scarp`.
+        category: its category.
+        card: its weights card (or run config).
+        refine: move each completion rigidly onto the observed points (ICP,
+            :func:`scarp.geometry.align_to_observed`) and correct the pose with it.
     """
 
-    def __init__(self, model, category: str, card: dict):
+    def __init__(self, model, category: str, card: dict, *, refine: bool = True):
         self.model = model.eval()
         self.category = category
         self.card = card
+        self.refine = refine
 
     @classmethod
-    def from_pretrained(cls, category: str, *, folder: str | os.PathLike | None = None) -> "Completer":
-        """The installed model of a category (``weights/<category>.safetensors``)."""
+    def from_pretrained(cls, category: str, *, folder: str | os.PathLike | None = None,
+                        refine: bool = True) -> "Completer":
+        """The installed model of a category (``weights/<category>.safetensors``); ``refine`` as in the class."""
         from scarp.inference.weights import weights_folder
 
         folder = Path(folder) if folder else weights_folder()
@@ -70,10 +81,10 @@ class Completer:
         if not card.is_file():
             available = sorted(p.stem for p in folder.glob("*.json")) if folder.is_dir() else []
             raise ScarpError(f"no installed model for {category!r} in {folder}; installed: {', '.join(available) or 'none'}")
-        return cls.load(card)
+        return cls.load(card, refine=refine)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "Completer":
+    def load(cls, path: str | os.PathLike, *, refine: bool = True) -> "Completer":
         """Load weights: a card ``.json``, the ``.safetensors`` beside one, or a ``scarp train`` run folder."""
         from safetensors.torch import load_file
 
@@ -84,7 +95,7 @@ class Completer:
             from scarp.inference.weights import load_run
 
             model, saved = load_run(path)
-            return cls(model, saved["category"], dict(saved, path=str(path)))
+            return cls(model, saved["category"], dict(saved, path=str(path)), refine=refine)
         from scarp.inference.weights import read_card
 
         card = read_card(path)
@@ -95,7 +106,7 @@ class Completer:
             model.load_state_dict(load_file(card["path"]))
         except (RuntimeError, OSError) as error:
             raise ScarpError(f"{card['path']}: does not fit the config of its card ({str(error)[:200]})") from None
-        return cls(model, card["category"], card)
+        return cls(model, card["category"], card, refine=refine)
 
     def complete(self, points: np.ndarray | Sequence[np.ndarray]) -> Completion | list[Completion]:
         """Complete one cloud (N, 3) or a batch: a (B, N, 3) array or a list of (N_i, 3) arrays.
@@ -131,18 +142,26 @@ class Completer:
                 order = farthest_point_sample(local, len(cloud))[0]
                 local = local[:, order[np.arange(size) % len(cloud)]]
             inputs.append(local)
-            frames.append((cloud, centre, extent))
+            frames.append((cloud, local[0].double().numpy(), centre, extent))
         with torch.no_grad():
             out = {k: v.double().numpy() for k, v in self.model(torch.cat(inputs)).items()}
         results = [self._result(out, j, *frame) for j, frame in enumerate(frames)]
         return results[0] if single else results
 
-    def _result(self, out: dict, j: int, cloud: np.ndarray, centre: np.ndarray, extent: float) -> Completion:
+    def _result(self, out: dict, j: int, cloud: np.ndarray, local: np.ndarray, centre: np.ndarray,
+                extent: float) -> Completion:
         from scipy.spatial import cKDTree
 
-        points = out["output"][j] * extent + centre
+        from scarp.geometry import align_to_observed
+
+        # The network ran on the input centred and divided by its extent; so does the refinement.
+        points, rotation, translation = out["output"][j], out["rotation"][j], out["translation"][j]
+        if self.refine:
+            fix, shift = align_to_observed(points, local, max_distance=REFINE_DISTANCE)
+            points, rotation, translation = points @ fix.T + shift, fix @ rotation, translation @ fix.T + shift
+        points = points * extent + centre
         scale = float(out["scale"][j] * extent)
         distance = cKDTree(points).query(cloud, k=1)[0]
-        return Completion(points=points, canonical=out["canonical"][j], rotation=out["rotation"][j],
-                          translation=out["translation"][j] * extent + centre, scale=scale, category=self.category,
+        return Completion(points=points, canonical=out["canonical"][j], rotation=rotation,
+                          translation=translation * extent + centre, scale=scale, category=self.category,
                           score=float(np.mean(distance < SCORE_RADIUS * scale)))

@@ -60,18 +60,19 @@ def expand_inputs(inputs: Sequence[str], *, glob: str = "*") -> list[Item]:
     return items
 
 
-def completers(*, category: str, weights: str | None) -> list[Completer]:
-    """The models to run: ``weights`` if given, every installed one for ``auto``, else the category's."""
+def completers(*, category: str, weights: str | None, refine: bool = True) -> list[Completer]:
+    """The models to run: ``weights`` if given, every installed one for ``auto``, else the category's;
+    ``refine`` as in :class:`Completer`."""
     from scarp.inference.weights import installed_models
 
     if weights:
-        return [Completer.load(weights)]
+        return [Completer.load(weights, refine=refine)]
     if category == "auto":
         cards = installed_models()
         if not cards:
             raise ScarpError("--category auto: no models are installed (see `scarp models`)")
-        return [Completer.load(card["path"]) for card in cards]
-    return [Completer.from_pretrained(category)]
+        return [Completer.load(card["path"], refine=refine) for card in cards]
+    return [Completer.from_pretrained(category, refine=refine)]
 
 
 def best_completions(models: Sequence[Completer], clouds: Sequence[np.ndarray]) -> list[Completion]:
@@ -123,7 +124,7 @@ def _load_batch(batch: list[Item], format: str | None, sample: int | None, summa
 def complete_files(*, inputs: Sequence[str], out: str, category: str = "auto", weights: str | None = None,
                    merge: bool = False, format: str | None = None, pose_json: bool = False,
                    skip_existing: bool = False, overwrite: bool = False, glob: str = "*", sample: int | None = None,
-                   workers: int = 1, progress: Callable[[int], None] | None = None) -> Summary:
+                   workers: int = 1, refine: bool = True, progress: Callable[[int], None] | None = None) -> Summary:
     """Complete every input and write one output each (see the module docstring).
 
     ``workers`` threads read the files of each batch in parallel.
@@ -140,7 +141,7 @@ def complete_files(*, inputs: Sequence[str], out: str, category: str = "auto", w
         raise ScarpError("-o - (stdout) takes one input; give a folder for several")
     if out != "-" and not to_folder:
         format_of(out, format)
-    models = completers(category=category, weights=weights)
+    models = completers(category=category, weights=weights, refine=refine)
     summary = Summary()
 
     def target(item: Item) -> Path:
@@ -209,12 +210,12 @@ def _complete_batch(batch: list[Item], models: Sequence[Completer], pool, summar
 
 
 def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | None = None, glob: str = "*",
-               format: str | None = None, sample: int | None = None, summary: Summary | None = None,
-               progress: Callable[[int], None] | None = None) -> Iterator[dict]:
+               format: str | None = None, sample: int | None = None, refine: bool = True,
+               summary: Summary | None = None, progress: Callable[[int], None] | None = None) -> Iterator[dict]:
     """The pose record of every input that succeeds; failures go to ``summary``."""
     summary = summary if summary is not None else Summary()
     items = expand_inputs(inputs, glob=glob)
-    models = completers(category=category, weights=weights)
+    models = completers(category=category, weights=weights, refine=refine)
     for batch in _batches(items):
         for item, cloud in _load_batch(batch, format, sample, summary):
             try:
@@ -229,7 +230,8 @@ def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | 
 
 
 def canonicalize_file(*, input: str, out: str, category: str = "auto", weights: str | None = None,
-                      completed: bool = False, format: str | None = None, sample: int | None = None) -> dict:
+                      completed: bool = False, format: str | None = None, sample: int | None = None,
+                      refine: bool = True) -> dict:
     """Map the observed points to the canonical frame, ``q = (x − t) R / s``; with ``completed``
     also write the canonical completion to ``<out stem>_completed<suffix>``."""
     from scarp.geometry import invert_pose
@@ -237,7 +239,7 @@ def canonicalize_file(*, input: str, out: str, category: str = "auto", weights: 
 
     fmt = format_of(out, format)
     cloud = _read(Item(input, Path(input).name), format, sample)
-    completion = best_completions(completers(category=category, weights=weights), [cloud])[0]
+    completion = best_completions(completers(category=category, weights=weights, refine=refine), [cloud])[0]
     write_points(out, invert_pose(cloud, completion.rotation, completion.translation, completion.scale), format=format)
     if completed:
         if out == "-":

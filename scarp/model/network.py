@@ -11,8 +11,9 @@ from dataclasses import asdict, dataclass
 import torch
 from torch import nn
 
+from scarp.errors import ScarpError
 from scarp.model.pointnet2 import PointNet2
-from scarp.model.pose import PoseEncoder, rotation_from_axes
+from scarp.model.pose import PoseEncoder, rotation_from_axes, rotation_from_frame
 from scarp.model.treegcn import TreeGCN
 
 
@@ -29,6 +30,7 @@ class ScarpConfig:
         shape_features: PointNet++ output size.
         pointnet_width: PointNet++ channel multiplier.
         generator_features, generator_degrees: tree-GCN widths and branching.
+        rotation_head: ``axis`` (l = 2 axis line, Gram-Schmidt) or ``svd`` (the paper's).
     """
 
     input_points: int = 256
@@ -40,6 +42,11 @@ class ScarpConfig:
     pointnet_width: int = 32
     generator_features: tuple[int, ...] = (128, 128, 128, 128, 64, 64, 32, 3)
     generator_degrees: tuple[int, ...] = (2, 2, 2, 2, 2, 4, 8)
+    rotation_head: str = "axis"
+
+    def __post_init__(self):
+        if self.rotation_head not in ("axis", "svd"):
+            raise ScarpError(f"rotation head must be 'axis' or 'svd', not {self.rotation_head!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -68,7 +75,8 @@ class Scarp(nn.Module):
     def __init__(self, config: ScarpConfig = ScarpConfig()):
         super().__init__()
         self.config = config
-        self.pose = PoseEncoder(config.pose_widths, config.pose_levels, config.neighbours, config.code)
+        self.pose = PoseEncoder(config.pose_widths, config.pose_levels, config.neighbours, config.code,
+                                head=config.rotation_head)
         self.shape, self.fusion, self.generator = shape_parts(config, config.code)
 
     @property
@@ -87,7 +95,10 @@ class Scarp(nn.Module):
             branch's raw features (see :class:`PoseEncoder`).
         """
         pose = self.pose(points)
-        rotation = rotation_from_axes(pose["axis"], pose["sign"], pose["front"])
+        if "frame" in pose:
+            rotation = rotation_from_frame(pose["frame"])
+        else:
+            rotation = rotation_from_axes(pose["axis"], pose["sign"], pose["front"])
         extent = pose["extent"]
         translation = pose["centre"] + extent[:, None] * pose["shift"]
         scale = extent * torch.exp(pose["log_scale"])

@@ -12,6 +12,9 @@ features, and the heads map them to a pose:
   feature (an axis line), its sign from a pooled vector;
 * front axis: a second pooled vector, made orthogonal to up (Gram-Schmidt);
 * translation: a pooled vector; scale: an invariant scalar.
+
+The paper's rotation head, three pooled vectors projected onto SO(3) by SVD,
+is there too (``head="svd"``), to be measured against.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from scarp.model.e3nn_import import import_e3nn
 from scarp.model.ops import farthest_point_sample, gather, knn, normalise
 
 
@@ -32,8 +36,8 @@ class PointConvolution(nn.Module):
 
     def __init__(self, irreps_in: str, irreps_out: str, lmax: int = 2, basis: int = 8):
         super().__init__()
-        from e3nn import o3
-        from e3nn.nn import FullyConnectedNet, Gate
+        e3nn = import_e3nn()
+        o3, FullyConnectedNet, Gate = e3nn.o3, e3nn.nn.FullyConnectedNet, e3nn.nn.Gate
 
         irreps_out = o3.Irreps(irreps_out)
         scalars = o3.Irreps([(m, ir) for m, ir in irreps_out if ir.l == 0])
@@ -59,8 +63,8 @@ class PointConvolution(nn.Module):
         Returns:
             (B, M, irreps_out.dim).
         """
-        from e3nn import o3
-        from e3nn.math import soft_one_hot_linspace
+        e3nn = import_e3nn()
+        o3, soft_one_hot_linspace = e3nn.o3, e3nn.math.soft_one_hot_linspace
 
         edge = gather(source, neighbours) - target[:, :, None, :]
         length = edge.norm(dim=-1)
@@ -81,11 +85,16 @@ class PoseEncoder(nn.Module):
         levels: point counts of the levels, e.g. (256, 64, 16).
         k: neighbours per point.
         code: size of the invariant shape code.
+        head: ``axis`` (l = 2 axis line and Gram-Schmidt) or ``svd`` (the paper's:
+            three vectors projected onto SO(3)).
     """
 
-    def __init__(self, widths=(16, 8, 4), levels=(256, 64, 16), k: int = 16, code: int = 64, lmax: int = 2):
+    def __init__(self, widths=(16, 8, 4), levels=(256, 64, 16), k: int = 16, code: int = 64, lmax: int = 2,
+                 head: str = "axis"):
         super().__init__()
-        from e3nn import o3
+        o3 = import_e3nn().o3
+
+        self.head = head
 
         s, v, t = widths
         hidden = f"{s}x0e + {v}x1o + {t}x2e"
@@ -98,6 +107,8 @@ class PoseEncoder(nn.Module):
         self.up = o3.Linear(self.hidden, "1x2e")
         self.vectors = o3.Linear(self.hidden, "3x1o")
         self.invariants = o3.Linear(self.hidden, f"{code + 1}x0e")
+        if head == "svd":
+            self.frame = o3.Linear(self.hidden, "3x1o")
         self.code = code
         self.register_buffer("cg", o3.wigner_3j(1, 1, 2) * 5 ** 0.5, persistent=False)
 
@@ -111,7 +122,8 @@ class PoseEncoder(nn.Module):
             ``up2`` (B, 5) the pooled l = 2 feature, ``axis`` (B, 3) the unit
             up-axis line, ``sign`` (B, 3), ``front`` (B, 3) and ``shift`` (B, 3)
             pooled vectors (shift in units of the extent), ``log_scale`` (B,)
-            and ``code`` (B, code) invariants.
+            and ``code`` (B, code) invariants; with the SVD head also
+            ``frame`` (B, 3, 3), whose columns are three pooled vectors.
         """
         centre, extent, x = normalise(points)
         features = torch.cat([torch.ones_like(x[..., :1]), x], dim=-1)
@@ -129,8 +141,11 @@ class PoseEncoder(nn.Module):
         invariants = self.invariants(pooled[:, 4])
         matrix = torch.einsum("ijm,bm->bij", self.cg.to(up2.dtype), up2)
         axis = torch.linalg.eigh(matrix).eigenvectors[..., -1]
-        return dict(centre=centre, extent=extent, up2=up2, axis=axis, sign=sign, front=front, shift=shift,
-                    log_scale=invariants[:, 0], code=invariants[:, 1:])
+        out = dict(centre=centre, extent=extent, up2=up2, axis=axis, sign=sign, front=front, shift=shift,
+                   log_scale=invariants[:, 0], code=invariants[:, 1:])
+        if self.head == "svd":
+            out["frame"] = self.frame(pooled[:, 0]).reshape(-1, 3, 3).transpose(1, 2)
+        return out
 
 
 def rotation_from_axes(axis: torch.Tensor, sign: torch.Tensor, front: torch.Tensor) -> torch.Tensor:
@@ -149,3 +164,18 @@ def rotation_from_axes(axis: torch.Tensor, sign: torch.Tensor, front: torch.Tens
     x = x / x.norm(dim=-1, keepdim=True).clamp_min(1e-9)
     y = torch.cross(up, x, dim=-1)
     return torch.stack([x, y, up], dim=-1)
+
+
+def rotation_from_frame(frame: torch.Tensor) -> torch.Tensor:
+    """The rotation nearest to a matrix (special orthogonal Procrustes, by SVD): the paper's head.
+
+    Args:
+        frame: (B, 3, 3) matrices whose columns are predicted (front, left, up).
+
+    Returns:
+        (B, 3, 3) proper rotations ``U diag(1, 1, det(U Vᵀ)) Vᵀ``.
+    """
+    u, _, vt = torch.linalg.svd(frame)
+    d = torch.linalg.det(u @ vt)
+    u = torch.cat([u[..., :2], u[..., 2:] * d[:, None, None]], dim=-1)
+    return u @ vt

@@ -13,6 +13,10 @@ canonical scale of the conventions):
 Baselines: (a) ``partial`` outputs the observed points themselves; (b)
 ``naive`` and (c) ``multistage`` are run folders of ``scarp train --baseline``.
 Baselines have no canonical frame or pose, so only the posed metrics apply.
+
+With ``refine``, every learned method is also scored after the rigid ICP
+refinement that ``scarp complete`` applies (rows ``<method>+icp``), with the
+same cut-off for all.
 """
 
 from __future__ import annotations
@@ -35,7 +39,7 @@ def _angles(rotation_pred: np.ndarray, rotation_true: np.ndarray) -> tuple[float
 
 def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = "test", limit: int = 0,
              naive: str | os.PathLike | None = None, multistage: str | os.PathLike | None = None,
-             batch: int = 32, progress: Callable[[int], None] | None = None) -> dict:
+             refine: bool = False, batch: int = 32, progress: Callable[[int], None] | None = None) -> dict:
     """Evaluate a SCARP run folder, the partial baseline and any baseline run folders on a dataset split.
 
     Returns:
@@ -45,6 +49,8 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
 
     from scarp.data.records import load_split, read_meta
     from scarp.metrics import chamfer_distance, earth_movers_distance, fscore
+    from scarp.geometry import align_to_observed
+    from scarp.inference.completer import REFINE_DISTANCE
     from scarp.inference.weights import load_run
     from scarp.train.loop import network_inputs
 
@@ -63,32 +69,43 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
             raise ScarpError(f"{folder} was trained on {saved['category']}, but {data} holds {meta['category']}")
     network = networks["scarp"]
     symmetric = meta["symmetry"] == "continuous-z"
-    rows: dict[str, list[dict]] = {name: [] for name in ("scarp", "partial", *list(networks)[1:])}
+    learned = list(networks)
+    names = ["scarp", "partial", *learned[1:]] + ([f"{name}+icp" for name in learned] if refine else [])
+    rows: dict[str, list[dict]] = {name: [] for name in names}
     rng = np.random.default_rng(0)
     for start in range(0, count, batch):
         index = np.arange(start, min(start + batch, count))
         inputs = network_inputs(records["partial"][index], network.config.input_points)
         with torch.no_grad():
             out = {k: v.double().numpy() for k, v in network(inputs).items()}
-            others = {name: net(inputs)["output"].double().numpy() for name, net in networks.items() if name != "scarp"}
+            posed = {name: net(inputs)["output"].double().numpy() for name, net in networks.items() if name != "scarp"}
+        posed["scarp"] = out["output"]
         for j, k in enumerate(index):
             s = records["scale"][k]
             truth = records["full_observed"][k].astype(np.float64) / s
-            rotation = records["rotation"][k]
-            z, geodesic = _angles(out["rotation"][j], rotation)
             canonical_truth = records["full"][k][rng.permutation(records["full"].shape[1])[: out["canonical"].shape[1]]]
-            output = out["output"][j] / s
-            rows["scarp"].append(dict(
-                cd_x1e3=1e3 * chamfer_distance(output, truth), fscore=fscore(output, truth, threshold=0.01),
-                emd_x1e2=1e2 * earth_movers_distance(out["canonical"][j], canonical_truth).value,
-                rotation_deg=z if symmetric else geodesic, z_axis_deg=z,
-                translation=float(np.linalg.norm(out["translation"][j] - records["translation"][k]) / s),
-                scale=float(abs(out["scale"][j] - s) / s)))
-            posed = {"partial": records["partial"][k].astype(np.float64) / s}
-            posed.update({name: value[j] / s for name, value in others.items()})
-            for name, points in posed.items():
-                rows[name].append(dict(cd_x1e3=1e3 * chamfer_distance(points, truth),
-                                       fscore=fscore(points, truth, threshold=0.01)))
+            pose = dict(emd_x1e2=1e2 * earth_movers_distance(out["canonical"][j], canonical_truth).value,
+                        scale=float(abs(out["scale"][j] - s) / s))
+            observed = inputs[j].double().numpy()
+            extent = np.sqrt(((observed - observed.mean(axis=0)) ** 2).sum(axis=1).mean())
+            for name in learned:
+                variants = [("", np.eye(3), np.zeros(3))]
+                if refine:
+                    motion = align_to_observed(posed[name][j], observed, max_distance=REFINE_DISTANCE * extent)
+                    variants.append(("+icp", *motion))
+                for suffix, fix, shift in variants:
+                    points = (posed[name][j] @ fix.T + shift) / s
+                    row = dict(cd_x1e3=1e3 * chamfer_distance(points, truth),
+                               fscore=fscore(points, truth, threshold=0.01))
+                    if name == "scarp":
+                        z, geodesic = _angles(fix @ out["rotation"][j], records["rotation"][k])
+                        translation = out["translation"][j] @ fix.T + shift
+                        row.update(pose, rotation_deg=z if symmetric else geodesic, z_axis_deg=z,
+                                   translation=float(np.linalg.norm(translation - records["translation"][k]) / s))
+                    rows[name + suffix].append(row)
+            partial = records["partial"][k].astype(np.float64) / s
+            rows["partial"].append(dict(cd_x1e3=1e3 * chamfer_distance(partial, truth),
+                                        fscore=fscore(partial, truth, threshold=0.01)))
         if progress:
             progress(len(index))
     summary: dict = {"samples": count, "split": split, "category": meta["category"]}

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import torch
 
+from scarp.model.e3nn_import import import_e3nn
+
 
 def _nearest(x: torch.Tensor, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
     """Squared nearest-neighbour distances both ways, differentiable through the chosen pairs only.
@@ -64,7 +66,7 @@ def scarp_losses(out: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], *
         symmetric: the category has continuous symmetry about z: the
             correspondence and front terms are dropped (γ = 0).
     """
-    from e3nn import o3
+    o3 = import_e3nn().o3
 
     full, rotation = batch["full"], batch["rotation"]
     gamma = 0.0 if symmetric else 1.0
@@ -76,13 +78,21 @@ def scarp_losses(out: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], *
     correspondence = (full @ out["rotation"].transpose(1, 2) - posed_truth).norm(dim=-1).mean()
     rotation_loss = chamfer_l2(posed_truth, posed_pred).mean() + gamma * correspondence
     up_true = rotation[:, :, 2]
-    line = 1 - (out["axis"] * up_true).sum(-1).square()
-    harmonic = (out["up2"] - o3.spherical_harmonics(2, up_true, normalize=True, normalization="component")).square().mean(-1)
-    sign = 1 - torch.nn.functional.cosine_similarity(out["sign"], up_true, dim=-1)
     front = 1 - (out["rotation"][:, :, 0] * rotation[:, :, 0]).sum(-1)
-    axes = (line + harmonic + sign).mean() + 0.5 * gamma * front.mean()
-    unit_front = out["front"] / out["front"].norm(dim=-1, keepdim=True).clamp_min(1e-9)
-    orthonormality = ((unit_front * out["rotation"][:, :, 2]).sum(-1).square()).mean()
+    if "frame" in out:
+        # The SVD head: its up column supervised directly; orthonormality of the matrix before projection.
+        up = 1 - (out["rotation"][:, :, 2] * up_true).sum(-1)
+        axes = up.mean() + 0.5 * gamma * front.mean()
+        gram = out["frame"].transpose(1, 2) @ out["frame"]
+        orthonormality = (gram - torch.eye(3, dtype=gram.dtype, device=gram.device)).square().sum((1, 2)).mean()
+    else:
+        line = 1 - (out["axis"] * up_true).sum(-1).square()
+        harmonic = (out["up2"] - o3.spherical_harmonics(2, up_true, normalize=True,
+                                                         normalization="component")).square().mean(-1)
+        sign = 1 - torch.nn.functional.cosine_similarity(out["sign"], up_true, dim=-1)
+        axes = (line + harmonic + sign).mean() + 0.5 * gamma * front.mean()
+        unit_front = out["front"] / out["front"].norm(dim=-1, keepdim=True).clamp_min(1e-9)
+        orthonormality = ((unit_front * out["rotation"][:, :, 2]).sum(-1).square()).mean()
     extent = out["extent"]
     shift_true = (batch["translation"] - out["centre"]) / extent[:, None]
     translation = (out["shift"] - shift_true).abs().sum(-1).mean()

@@ -1,0 +1,75 @@
+"""Rigid refinement of a completion against the points it has to explain.
+
+A completion predicted in the observed pose is off by the pose error. The
+observed points are part of the true surface, so the rigid motion that
+puts them onto the completion (point-to-point ICP, nearest neighbours
+from a KD-tree, each step solved by Kabsch) measures that error, and its
+inverse moves the completion onto them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def icp(source: np.ndarray, target: np.ndarray, *, max_distance: float, iterations: int = 30,
+        tolerance: float = 1e-7) -> tuple[np.ndarray, np.ndarray]:
+    """The rigid motion that puts ``source`` onto the surface sampled by ``target``.
+
+    Pairs farther apart than ``max_distance`` are left out of each step.
+
+    Args:
+        source: (N, 3) points to move.
+        target: (M, 3) points they should lie on.
+        max_distance: correspondence cut-off, in the points' units.
+        iterations: at most this many steps.
+        tolerance: stop when the mean pair distance improves by less than this
+            fraction.
+
+    Returns:
+        ``(R, t)``: (3, 3) rotation and (3,) translation with
+        ``source @ R.T + t`` on the target; identity when fewer than three
+        pairs fall within ``max_distance``.
+    """
+    from scipy.spatial import cKDTree
+    from scipy.spatial.transform import Rotation
+
+    source = np.asarray(source, dtype=np.float64)
+    target = np.asarray(target, dtype=np.float64)
+    tree = cKDTree(target)
+    rotation, translation = np.eye(3), np.zeros(3)
+    previous = np.inf
+    for _ in range(iterations):
+        moved = source @ rotation.T + translation
+        distance, index = tree.query(moved, k=1, distance_upper_bound=max_distance)
+        keep = np.isfinite(distance)
+        if keep.sum() < 3:
+            break
+        error = distance[keep].mean()
+        if previous - error <= tolerance * max(previous, 1e-300) and np.isfinite(previous):
+            break
+        previous = error
+        a, b = source[keep], target[index[keep]]
+        a_mean, b_mean = a.mean(axis=0), b.mean(axis=0)
+        fit, _ = Rotation.align_vectors(b - b_mean, a - a_mean)
+        rotation = fit.as_matrix()
+        translation = b_mean - a_mean @ rotation.T
+    return rotation, translation
+
+
+def align_to_observed(completion: np.ndarray, observed: np.ndarray, *, max_distance: float,
+                      iterations: int = 30) -> tuple[np.ndarray, np.ndarray]:
+    """The rigid motion that moves a completion onto the points it was completed from.
+
+    Args:
+        completion: (M, 3) completed points in the observed frame.
+        observed: (N, 3) observed points, part of the same surface.
+        max_distance: correspondence cut-off, in the points' units.
+        iterations: ICP steps at most.
+
+    Returns:
+        ``(R, t)``: (3, 3) and (3,) with ``completion @ R.T + t`` the refined completion; a pose
+        ``(R′, t′, s′)`` of the completion becomes ``(R R′, t′ @ R.T + t, s′)``.
+    """
+    rotation, translation = icp(observed, completion, max_distance=max_distance, iterations=iterations)
+    return rotation.T, -translation @ rotation
