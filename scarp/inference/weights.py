@@ -1,7 +1,8 @@
 """Installed model weights: ``<category>.safetensors`` beside its ``<category>.json`` card.
 
-The default folder is ``weights/`` at the top of the scarp checkout, or
-``$SCARP_WEIGHTS``. Weights load without pickle (safetensors), and a
+The folder is ``$SCARP_WEIGHTS`` if set, else ``weights/`` at the top of
+the scarp checkout (an editable install), else ``<prefix>/share/scarp/weights``
+(where ``pip install .`` puts them). Weights load without pickle (safetensors), and a
 missing card or a sha256 that does not match the card is an error.
 """
 
@@ -10,16 +11,18 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import sys
 from pathlib import Path
 
 from scarp.errors import ScarpError
 
 
 def weights_folder() -> Path:
-    """``$SCARP_WEIGHTS``, or the ``weights/`` folder beside the installed package."""
+    """``$SCARP_WEIGHTS``, the checkout's ``weights/``, or ``<prefix>/share/scarp/weights``."""
     if os.environ.get("SCARP_WEIGHTS"):
         return Path(os.environ["SCARP_WEIGHTS"])
-    return Path(__file__).resolve().parents[2] / "weights"
+    checkout = Path(__file__).resolve().parents[2] / "weights"
+    return checkout if checkout.is_dir() else Path(sys.prefix) / "share" / "scarp" / "weights"
 
 
 def sha256_of(path: str | os.PathLike) -> str:

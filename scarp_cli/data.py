@@ -1,0 +1,121 @@
+"""``scarp data synth``, ``data from-meshes`` and ``render``: datasets of partial views and pictures."""
+
+from __future__ import annotations
+
+from typing import Annotated, Optional
+
+import typer
+
+from scarp.errors import ScarpError
+from scarp_cli.app import SampleOpt, app, counting_progress, handle_errors, say
+
+data_app = typer.Typer(help="Build datasets of partial views: procedural shapes or a folder of meshes.",
+                       no_args_is_help=True)
+app.add_typer(data_app, name="data")
+
+PoseOpt = Annotated[str, typer.Option("--pose", help="so3: uniformly random rotation; tabletop: upright, random yaw, small tilt.")]
+MethodOpt = Annotated[str, typer.Option("--method", help="raycast: a depth camera's view; halfspace: ConDor's random-plane cut.")]
+
+
+def _view_config(*, n_partial: int, n_full: int, pose: str, method: str, resolution: int, noise: float,
+                 dropout: float):
+    from scarp.data.views import ViewConfig
+
+    return ViewConfig(n_partial=n_partial, n_full=n_full, pose=pose, method=method, resolution=resolution,
+                      range_noise=noise, dropout=dropout).check()
+
+
+@data_app.command("synth")
+@handle_errors
+def data_synth_command(
+    category: Annotated[str, typer.Option("--category", help="bowl bottle can mug basket plane car chair watercraft.")],
+    n: Annotated[int, typer.Option("--n", help="Samples in all splits together (80/10/10 train/val/test by shape).")],
+    out: Annotated[str, typer.Option("--out", help="Dataset folder to create.")],
+    seed: Annotated[int, typer.Option("--seed", help="Master seed; equal seeds give equal bytes.")] = 0,
+    workers: Annotated[int, typer.Option("--workers", help="Processes.")] = 1,
+    views_per_shape: Annotated[int, typer.Option("--views-per-shape", help="Views drawn of each shape.")] = 2,
+    n_partial: Annotated[int, typer.Option("--n-partial", help="Points per partial view.")] = 1024,
+    n_full: Annotated[int, typer.Option("--n-full", help="Points on each full shape.")] = 2048,
+    pose: PoseOpt = "so3",
+    method: MethodOpt = "raycast",
+    resolution: Annotated[int, typer.Option("--resolution", help="Depth image width and height, pixels.")] = 128,
+    noise: Annotated[float, typer.Option("--noise", help="Range noise, std relative to the range.")] = 0.0,
+    dropout: Annotated[float, typer.Option("--dropout", help="Fraction of pixels dropped.")] = 0.0,
+    overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a non-empty --out.")] = False,
+) -> None:
+    """Generate procedural shapes of a category and ray-cast partial views of them in random poses."""
+    from scarp.data.synth import Recipe, synthesize
+
+    view = _view_config(n_partial=n_partial, n_full=n_full, pose=pose, method=method, resolution=resolution,
+                        noise=noise, dropout=dropout)
+    recipe = Recipe(category=category, n=n, seed=seed, views_per_shape=views_per_shape, view=view).check()
+    with counting_progress(f"synth {category}") as progress:
+        task = progress.add_task("synth", total=n)
+        meta = synthesize(recipe=recipe, out=out, workers=workers, overwrite=overwrite,
+                          progress=lambda k: progress.advance(task, k))
+    say(f"wrote {out}: " + ", ".join(f"{k} {v}" for k, v in meta["counts"].items()))
+
+
+@data_app.command("from-meshes")
+@handle_errors
+def data_from_meshes_command(
+    folder: Annotated[str, typer.Argument(help="Folder of meshes (OBJ, STL, OFF, GLB, PLY), searched recursively.")],
+    category: Annotated[str, typer.Option("--category", help="Category the meshes belong to.")],
+    out: Annotated[str, typer.Option("--out", help="Dataset folder to create.")],
+    up: Annotated[str, typer.Option("--up", help="The meshes' up axis: z, or y (turned to +z).")] = "z",
+    views: Annotated[int, typer.Option("--views", help="Views per mesh.")] = 4,
+    split: Annotated[str, typer.Option("--split", help="Split the records go to.")] = "test",
+    seed: Annotated[int, typer.Option("--seed", help="Seed of poses and views.")] = 0,
+    workers: Annotated[int, typer.Option("--workers", help="Processes.")] = 1,
+    n_partial: Annotated[int, typer.Option("--n-partial", help="Points per partial view.")] = 1024,
+    n_full: Annotated[int, typer.Option("--n-full", help="Points on each full shape.")] = 2048,
+    pose: PoseOpt = "so3",
+    method: MethodOpt = "raycast",
+    overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a non-empty --out.")] = False,
+) -> None:
+    """Normalise a folder of meshes to the canonical convention and record partial views of each.
+
+    Meshes are centred on their surface centroid, scaled to unit max radius and
+    turned so their up axis is +z. Their front (+x) is kept as it is.
+    """
+    from scarp.data.synth import from_meshes
+
+    view = _view_config(n_partial=n_partial, n_full=n_full, pose=pose, method=method, resolution=128, noise=0.0,
+                        dropout=0.0)
+    with counting_progress(f"meshes {category}") as progress:
+        task = progress.add_task("meshes", total=None)
+        meta = from_meshes(folder=folder, category_name=category, out=out, up=up, views=views, seed=seed,
+                           split=split, view=view, workers=workers, overwrite=overwrite,
+                           progress=lambda k: progress.advance(task, k))
+    say(f"wrote {out}: {len(meta['recipe']['files'])} meshes, " +
+         ", ".join(f"{k} {v}" for k, v in meta["counts"].items()))
+
+
+@app.command("render")
+@handle_errors
+def render_command(
+    files: Annotated[list[str], typer.Argument(help="Clouds or meshes. With --grid, each is a panel; join files with '+' to overlay them in one panel.")],
+    output: Annotated[str, typer.Option("-o", "--output", help="PNG file to write.")],
+    grid: Annotated[Optional[int], typer.Option("--grid", help="Lay panels out in a grid with this many columns.")] = None,
+    titles: Annotated[Optional[str], typer.Option("--titles", help="Comma-separated panel captions.")] = None,
+    elevation: Annotated[float, typer.Option("--elev", help="Camera elevation, degrees.")] = 20.0,
+    azimuth: Annotated[float, typer.Option("--azim", help="Camera azimuth, degrees.")] = -60.0,
+    up: Annotated[str, typer.Option("--up", help="Axis drawn upwards: z or y.")] = "z",
+    point_size: Annotated[float, typer.Option("--point-size", help="Marker size.")] = 1.0,
+    sample: SampleOpt = None,
+) -> None:
+    """Draw point clouds into a PNG, headless: e.g. a partial view in blue and its completion in red.
+
+    Without --grid all files overlay in one panel, coloured blue, red, green, ...
+    """
+    from scarp.io import read_points
+    from scarp.viz import render_panels
+
+    groups = [f.split("+") for f in files] if grid else [files]
+    panels = [[read_points(p, sample=sample or 4096).points for p in group] for group in groups]
+    captions = titles.split(",") if titles else None
+    if captions is not None and len(captions) != len(panels):
+        raise ScarpError(f"--titles gives {len(captions)} captions for {len(panels)} panels")
+    render_panels(panels, output, titles=captions, columns=grid, elevation=elevation, azimuth=azimuth, up=up,
+                  point_size=point_size)
+    say(f"wrote {output}")

@@ -1,0 +1,136 @@
+"""``scarp complete``, ``pose``, ``canonicalize`` and ``models``: the trained models on files."""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated, Optional
+
+import typer
+
+from scarp_cli.app import (
+    EXIT_BAD_INPUT,
+    EXIT_PARTIAL,
+    FormatOpt,
+    JsonOpt,
+    SampleOpt,
+    app,
+    counting_progress,
+    handle_errors,
+    say,
+)
+
+CategoryOpt = Annotated[str, typer.Option("--category", help="A category with installed weights, or auto: every installed model runs and the one whose completion explains the points best wins.")]
+WeightsOpt = Annotated[Optional[str], typer.Option("--weights", help="Your own model: a weights card (.json), its .safetensors, or a `scarp train` run folder.")]
+GlobOpt = Annotated[str, typer.Option("--glob", help="Files to take from folder inputs (searched recursively).")]
+RefineOpt = Annotated[bool, typer.Option("--refine/--no-refine", help="Move the completion rigidly onto the observed points (ICP) and correct the pose with it.")]
+
+
+def _finish_batch(summary, what: str) -> None:
+    for source, message in summary.failures:
+        say(f"scarp: failed: {message if message.startswith(source) else source + ': ' + message}")
+    say(f"scarp: {summary.done} {what}, {summary.skipped} skipped, {len(summary.failures)} failed")
+    if summary.failures:
+        raise typer.Exit(EXIT_PARTIAL if summary.done else EXIT_BAD_INPUT)
+
+
+@app.command("complete")
+@handle_errors
+def complete_command(
+    inputs: Annotated[list[str], typer.Argument(help="Files, folders (recursive) or '-' for stdin.")],
+    out: Annotated[str, typer.Option("-o", "--out", help="Output file, folder (mirrors the input tree) or '-' for stdout.")],
+    category: CategoryOpt = "auto",
+    weights: WeightsOpt = None,
+    merge: Annotated[bool, typer.Option("--merge", help="Add the observed points to the output.")] = False,
+    format: Annotated[Optional[str], typer.Option("--format", help="Format of '-' input and of the outputs (default: as the input).")] = None,
+    pose_json: Annotated[bool, typer.Option("--pose-json", help="Write the pose beside each output as <output>.pose.json.")] = False,
+    skip_existing: Annotated[bool, typer.Option("--skip-existing", help="Leave outputs that exist alone.")] = False,
+    overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace outputs that exist.")] = False,
+    glob: GlobOpt = "*",
+    sample: SampleOpt = None,
+    workers: Annotated[int, typer.Option("--workers", help="Threads reading the input files.")] = 1,
+    refine: RefineOpt = True,
+) -> None:
+    """Complete partial point clouds: the whole object, in the pose and units it was observed in.
+
+    Failed files are reported and skipped; the exit code is 1 if any failed.
+    """
+    from scarp.inference.files import complete_files
+
+    with counting_progress("complete") as progress:
+        task = progress.add_task("complete", total=None)
+        summary = complete_files(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
+                                 format=format, pose_json=pose_json, skip_existing=skip_existing,
+                                 overwrite=overwrite, glob=glob, sample=sample, workers=workers,
+                                 refine=refine, progress=lambda k: progress.advance(task, k))
+    _finish_batch(summary, "completed")
+
+
+@app.command("pose")
+@handle_errors
+def pose_command(
+    inputs: Annotated[list[str], typer.Argument(help="Files, folders (recursive) or '-' for stdin.")],
+    category: CategoryOpt = "auto",
+    weights: WeightsOpt = None,
+    json_out: Annotated[bool, typer.Option("--json", help="One JSON object per input: file rotation quaternion translation scale matrix category score.")] = False,
+    format: FormatOpt = None,
+    glob: GlobOpt = "*",
+    sample: SampleOpt = None,
+    refine: RefineOpt = True,
+) -> None:
+    """Print the pose of each object: rotation, quaternion (w, x, y, z), translation, scale, 4x4 matrix."""
+    from scarp.inference.files import Summary, pose_files
+
+    summary = Summary()
+    for record in pose_files(inputs=inputs, category=category, weights=weights, glob=glob, format=format,
+                             sample=sample, refine=refine, summary=summary):
+        if json_out:
+            print(json.dumps(record), flush=True)
+        else:
+            w, x, y, z = record["quaternion"]
+            t = record["translation"]
+            print(f"{record['file']}\t{record['category']}\tscore {record['score']:.3f}\tscale {record['scale']:.6g}"
+                  f"\tt ({t[0]:.6g}, {t[1]:.6g}, {t[2]:.6g})\tq ({w:.4f}, {x:.4f}, {y:.4f}, {z:.4f})", flush=True)
+    _finish_batch(summary, "posed")
+
+
+@app.command("canonicalize")
+@handle_errors
+def canonicalize_command(
+    input: Annotated[str, typer.Argument(help="A point cloud file, or '-' for stdin.")],
+    out: Annotated[str, typer.Option("-o", "--out", help="Output file for the observed points in the canonical frame.")],
+    category: CategoryOpt = "auto",
+    weights: WeightsOpt = None,
+    completed: Annotated[bool, typer.Option("--completed", help="Also write the canonical completion, as <out>_completed.")] = False,
+    format: FormatOpt = None,
+    sample: SampleOpt = None,
+    refine: RefineOpt = True,
+) -> None:
+    """Map the observed points into the category's canonical frame (centroid 0, unit radius, +z up, +x front)."""
+    from scarp.inference.files import canonicalize_file
+
+    record = canonicalize_file(input=input, out=out, category=category, weights=weights, completed=completed,
+                               format=format, sample=sample, refine=refine)
+    say(f"{record['category']} (score {record['score']:.3f}), scale {record['scale']:.6g}: wrote {out}")
+
+
+@app.command("models")
+@handle_errors
+def models_command(json_out: JsonOpt = False) -> None:
+    """List the installed models with their evaluation figures."""
+    from scarp.inference.weights import installed_models, weights_folder
+
+    cards = installed_models()
+    if json_out:
+        for card in cards:
+            print(json.dumps({k: card[k] for k in ("category", "kind", "parameters", "sha256", "path", "evaluation")}))
+        return
+    if not cards:
+        say(f"no models installed in {weights_folder()}")
+    for card in cards:
+        scarp_row = card["evaluation"].get("scarp", {})
+        figures = ", ".join(f"{k} {scarp_row[k]:.3g}" for k in ("cd_x1e3", "z_axis_deg_median") if k in scarp_row)
+        print(f"{card['category']}\t{card['parameters']:,} parameters\t{figures}\t{card['path']}")
+
+
+if __name__ == "__main__":
+    app()

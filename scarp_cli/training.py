@@ -1,0 +1,116 @@
+"""``scarp train``, ``eval`` and ``export``: learn a model, score it beside the baselines, ship it."""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated, Optional
+
+import typer
+
+from scarp.errors import ScarpError
+from scarp_cli.app import (
+    JsonOpt,
+    app,
+    counting_progress,
+    handle_errors,
+    number,
+    say,
+    stderr_console,
+)
+
+
+@app.command("train")
+@handle_errors
+def train_command(
+    category: Annotated[str, typer.Option("--category", help="Category of the dataset (checked against it).")],
+    data: Annotated[str, typer.Option("--data", help="Dataset folder made by `scarp data synth`.")],
+    out: Annotated[str, typer.Option("--out", help="Run folder: config, log.jsonl, checkpoint, model.")],
+    max_minutes: Annotated[float, typer.Option("--max-minutes", help="Wall-clock budget of this invocation.")] = 60.0,
+    max_steps: Annotated[int, typer.Option("--max-steps", help="Stop after this many steps in all (0: no limit).")] = 0,
+    resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its checkpoint.")] = False,
+    device: Annotated[str, typer.Option("--device", help="cpu or cuda.")] = "cpu",
+    batch: Annotated[int, typer.Option("--batch", help="Samples per step.")] = 16,
+    lr: Annotated[float, typer.Option("--lr", help="Adam learning rate.")] = 1e-3,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of initialisation and batch order.")] = 0,
+    baseline: Annotated[Optional[str], typer.Option("--baseline", help="Train a baseline instead: naive (no pose branch) or multistage (PCA frame).")] = None,
+    rotation_head: Annotated[str, typer.Option("--rotation-head", help="SCARP's rotation head, new runs only: axis (l=2 axis line and Gram-Schmidt) or svd (the paper's SVD of three vectors).")] = "axis",
+) -> None:
+    """Train SCARP (or a baseline) on a dataset: checkpoints every 2 minutes, resumable, one JSON line per logged step."""
+    if device not in ("cpu", "cuda"):
+        raise ScarpError(f"--device must be cpu or cuda, not {device!r}")
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from scarp.model import ScarpConfig
+    from scarp.train.loop import TrainOptions, train
+
+    config = ScarpConfig(rotation_head=rotation_head)
+    options = TrainOptions(batch=batch, lr=lr, max_minutes=max_minutes, max_steps=max_steps, seed=seed,
+                           device=device)
+    columns = (TextColumn("step {task.completed}"), BarColumn(), TimeElapsedColumn(), TextColumn("{task.description}"))
+    with Progress(*columns, console=stderr_console()) as progress:
+        task = progress.add_task("", total=max_steps or None)
+
+        def report(step: int, row: dict) -> None:
+            text = " ".join(f"{k} {row[k]:.4g}" for k in ("total", "shape", "rotation", "axes", "translation")
+                            if k in row)
+            progress.update(task, completed=step, description=text)
+
+        result = train(data=data, out=out, category=category, kind=baseline or "scarp", config=config,
+                       options=options, resume=resume, progress=report)
+    pose = f", median z-axis error {result['z_median_deg']:.1f} deg" if "z_median_deg" in result else ""
+    say(f"step {result['step']}: validation posed CD x10^3 {result['posed_cd_x1e3']:.4g}{pose}; "
+         f"model in {out}/model.safetensors")
+
+
+@app.command("eval")
+@handle_errors
+def eval_command(
+    model: Annotated[str, typer.Option("--model", help="Run folder written by `scarp train`.")],
+    data: Annotated[str, typer.Option("--data", help="Dataset folder.")],
+    split: Annotated[str, typer.Option("--split", help="train, val or test.")] = "test",
+    limit: Annotated[int, typer.Option("--limit", help="Evaluate the first N records only (0: all).")] = 0,
+    naive: Annotated[Optional[str], typer.Option("--naive", help="Run folder of baseline (b), `scarp train --baseline naive`.")] = None,
+    multistage: Annotated[Optional[str], typer.Option("--multistage", help="Run folder of baseline (c), `scarp train --baseline multistage`.")] = None,
+    refine: Annotated[bool, typer.Option("--refine", help="Also score every learned method after the rigid ICP refinement of `scarp complete` (columns <method>+icp).")] = False,
+    json_out: JsonOpt = False,
+) -> None:
+    """Evaluate a trained model beside the baselines: (a) the partial input, (b) naive, (c) multi-stage.
+
+    Reports CD x10^3 and F-score@0.01 in the observed pose at the true scale, EMD x10^2 of the canonical
+    shape, and rotation, translation and scale errors.
+    """
+    from scarp.train.evaluate import METRICS, evaluate
+
+    with counting_progress("eval") as progress:
+        task = progress.add_task("eval", total=limit or None)
+        summary = evaluate(model=model, data=data, split=split, limit=limit, naive=naive, multistage=multistage,
+                           refine=refine, progress=lambda k: progress.advance(task, k))
+    if json_out:
+        print(json.dumps(summary))
+        return
+    methods = [m for m in summary if isinstance(summary[m], dict)]
+    print("\t".join(["metric", *methods]))
+    for key in METRICS:
+        for suffix in ("", "_median"):
+            cells = [number(summary[m].get(key + suffix)) for m in methods]
+            print("\t".join([key + (" (median)" if suffix else " (mean)"), *cells]))
+    say(f"{summary['samples']} {summary['category']} records of split {summary['split']}")
+
+
+@app.command("export")
+@handle_errors
+def export_command(
+    run: Annotated[str, typer.Argument(help="Run folder written by `scarp train`.")],
+    evaluation: Annotated[str, typer.Option("--eval", help="JSON file written by `scarp eval --json` for this run.")],
+    out: Annotated[str, typer.Option("--out", help="Weights folder.")] = "weights",
+) -> None:
+    """Ship a trained run as <out>/<category>.safetensors with its JSON card (config, data, figures, sha256)."""
+    from pathlib import Path
+
+    from scarp.train.export import export_weights
+
+    try:
+        summary = json.loads(Path(evaluation).read_text())
+    except (OSError, ValueError) as error:
+        raise ScarpError(f"{evaluation}: cannot read the evaluation JSON ({error})") from None
+    say(f"wrote {export_weights(run=run, evaluation=summary, out=out)}")
