@@ -144,3 +144,13 @@ def test_cli_pose_json_and_canonicalize(env, tmp_path):
 def test_cli_models_lists_installed(env):
     done = run_scarp("models", "--json")
     assert json.loads(done.stdout.decode().splitlines()[0])["category"] == "mug"
+
+
+def test_explained_fraction_against_its_definition():
+    from scarp.inference.completer import explained_fraction
+
+    grid = np.stack(np.meshgrid(np.arange(10.0), np.arange(10.0), [0.0]), -1).reshape(-1, 3)
+    assert explained_fraction(grid[:30] + [0.0, 0.0, 0.5], grid) == 1.0  # spacing 1: within reach
+    assert explained_fraction(grid[:30] + [0.0, 0.0, 1.5], grid) == 0.0
+    half = np.vstack([grid[:20], grid[:20] + [0.0, 0.0, 5.0]])
+    assert explained_fraction(half, grid) == 0.5

@@ -9,7 +9,9 @@ Inputs are resampled to the network's size by farthest-point sampling,
 which keeps the extreme points and so the input's extent. They are centred
 and scaled in float64 before the network sees them, so millimetres,
 kilometres and far-off positions give the same completion up to that
-similarity transform.
+similarity transform. The network's completion is then moved rigidly onto
+the observed points (ICP, cut-off half the input's RMS radius), which
+corrects the pose by the same motion; ``refine=False`` skips it.
 """
 
 from __future__ import annotations
@@ -24,10 +26,22 @@ import numpy as np
 from scarp.errors import ScarpError
 
 MIN_POINTS = 64
-SCORE_RADIUS = 0.02
-"""Observed points within this distance (in units of the predicted scale) of the completion count as explained."""
 REFINE_DISTANCE = 0.5
 """ICP correspondence cut-off of the rigid refinement, in units of the input's RMS radius about its mean."""
+
+
+def explained_fraction(observed: np.ndarray, completion: np.ndarray) -> float:
+    """The fraction of observed points within the completion's median point spacing of it.
+
+    Args:
+        observed: (N, 3) observed points.
+        completion: (M, 3) completed points, M >= 2, in the same frame.
+    """
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(completion)
+    spacing = np.median(tree.query(completion, k=2)[0][:, 1])
+    return float(np.mean(tree.query(observed, k=1)[0] <= spacing))
 
 
 @dataclass(frozen=True)
@@ -39,7 +53,9 @@ class Completion:
         canonical: (M, 3) completion in the canonical frame (unit max radius).
         rotation: (3, 3) R, translation: (3,) t, scale: s, with ``points = s canonical Rᵀ + t``.
         category: the model's category.
-        score: fraction of the observed points within 0.02 s of the completion (1 = all explained).
+        score: fraction of the observed points that lie within the completion's median point
+            spacing of it (1 = all explained); the spacing adapts to the object's size and the
+            number of output points.
     """
 
     points: np.ndarray
@@ -150,8 +166,6 @@ class Completer:
 
     def _result(self, out: dict, j: int, cloud: np.ndarray, local: np.ndarray, centre: np.ndarray,
                 extent: float) -> Completion:
-        from scipy.spatial import cKDTree
-
         from scarp.geometry import align_to_observed
 
         # The network ran on the input centred and divided by its extent; so does the refinement.
@@ -161,7 +175,6 @@ class Completer:
             points, rotation, translation = points @ fix.T + shift, fix @ rotation, translation @ fix.T + shift
         points = points * extent + centre
         scale = float(out["scale"][j] * extent)
-        distance = cKDTree(points).query(cloud, k=1)[0]
         return Completion(points=points, canonical=out["canonical"][j], rotation=rotation,
                           translation=translation * extent + centre, scale=scale, category=self.category,
-                          score=float(np.mean(distance < SCORE_RADIUS * scale)))
+                          score=explained_fraction(cloud, points))
