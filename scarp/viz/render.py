@@ -60,7 +60,7 @@ def render_panels(panels: Sequence[Sequence[np.ndarray]], out: str | os.PathLike
         axes.set_axis_off()
         if titles:
             axes.set_title(titles[k], fontsize=9)
-    figure.subplots_adjust(left=0, right=1, bottom=0, top=0.95 if titles else 1, wspace=0, hspace=0.05)
+    figure.subplots_adjust(left=0, right=1, bottom=0, top=1 - 0.1 / rows if titles else 1, wspace=0, hspace=0.1)
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png")
     plt.close(figure)
