@@ -46,7 +46,7 @@ def icp(source: np.ndarray, target: np.ndarray, *, max_distance: float, iteratio
         if keep.sum() < 3:
             break
         error = distance[keep].mean()
-        if previous - error <= tolerance * max(previous, 1e-300) and np.isfinite(previous):
+        if np.isfinite(previous) and previous - error <= tolerance * previous:
             break
         previous = error
         a, b = source[keep], target[index[keep]]
