@@ -1,4 +1,6 @@
-"""SCARP network cost: parameters, inference time at batch 1 and training-step time at batch 16.
+"""SCARP network cost: parameters, inference time at batch 1 (the network alone, and
+``Completer.complete`` of a 1,024-point cloud with and without the ICP refinement) and
+training-step time at batch 16.
 
 Run on demand, not in CI, on an idle machine:
 
@@ -12,6 +14,7 @@ import time
 
 import torch
 
+from scarp import Completer
 from scarp.model import Scarp, ScarpConfig, count_parameters
 from scarp.train.losses import scarp_losses
 
@@ -35,7 +38,20 @@ def main() -> None:
             start = time.perf_counter()
             model(x)
             times.append(time.perf_counter() - start)
-    print(f"inference, batch 1: median {1e3 * sorted(times)[len(times) // 2]:.1f} ms")
+    network = sorted(times)[len(times) // 2]
+    print(f"inference, batch 1: median {1e3 * network:.1f} ms")
+    cloud = torch.randn(1024, 3).double().numpy() * [0.05, 0.04, 0.03]
+    for refine in (False, True):
+        completer = Completer(model, "mug", {}, refine=refine)
+        completer.complete(cloud)
+        times = []
+        for _ in range(args.repeat):
+            start = time.perf_counter()
+            completer.complete(cloud)
+            times.append(time.perf_counter() - start)
+        median = sorted(times)[len(times) // 2]
+        print(f"Completer.complete, 1,024 points, refine={refine}: median {1e3 * median:.1f} ms "
+              f"({median / network:.2f}x the network alone)")
     model.train()
     optimiser = torch.optim.Adam(model.parameters())
     batch = dict(full=torch.rand(16, model.output_points, 3) - 0.5, rotation=torch.eye(3).expand(16, 3, 3),

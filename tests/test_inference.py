@@ -63,6 +63,17 @@ def test_units_and_position_do_not_change_the_completion(env, factor, shift):
     np.testing.assert_allclose(b.canonical, a.canonical, atol=1e-5)
 
 
+def test_completion_rotates_with_the_input(env):
+    from scipy.spatial.transform import Rotation
+
+    completer = Completer.from_pretrained("mug")
+    x = _cloud(5)
+    r = Rotation.random(random_state=5).as_matrix()
+    a, b = completer.complete(x), completer.complete(x @ r.T)
+    np.testing.assert_allclose(b.points, a.points @ r.T, atol=1e-5)
+    np.testing.assert_allclose(b.rotation, r @ a.rotation, atol=1e-4)
+
+
 def test_refinement_is_a_rigid_motion_of_the_network_output(env):
     x = _cloud(4)
     raw = Completer.from_pretrained("mug", refine=False).complete(x)
