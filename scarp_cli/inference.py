@@ -127,10 +127,9 @@ def models_command(json_out: JsonOpt = False) -> None:
     if not cards:
         say(f"no models installed in {weights_folder()}")
     for card in cards:
-        scarp_row = card["evaluation"].get("scarp", {})
+        # `scarp complete` refines by default, so its figures are the refined ones where the card has them.
+        evaluation = card["evaluation"]
+        scarp_row = evaluation.get("scarp+icp") or evaluation.get("scarp", {})
         figures = ", ".join(f"{k} {scarp_row[k]:.3g}" for k in ("cd_x1e3", "z_axis_deg_median") if k in scarp_row)
         print(f"{card['category']}\t{card['parameters']:,} parameters\t{figures}\t{card['path']}")
 
-
-if __name__ == "__main__":
-    app()

@@ -80,10 +80,15 @@ def scarp_losses(out: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], *
     up_true = rotation[:, :, 2]
     front = 1 - (out["rotation"][:, :, 0] * rotation[:, :, 0]).sum(-1)
     if "frame" in out:
-        # The SVD head: its up column supervised directly; orthonormality of the matrix before projection.
+        # The SVD head: the matrix before projection supervised directly (its up column only when the
+        # front is arbitrary) and kept orthonormal. SVD ignores M's size, and e3nn's vectors start near
+        # 1e-4, so both terms see M scaled to the Frobenius norm of a rotation.
+        frame = out["frame"] * (3 ** 0.5 / out["frame"].norm(dim=(1, 2), keepdim=True).clamp_min(1e-12))
         up = 1 - (out["rotation"][:, :, 2] * up_true).sum(-1)
-        axes = up.mean() + 0.5 * gamma * front.mean()
-        gram = out["frame"].transpose(1, 2) @ out["frame"]
+        direct = ((frame[:, :, 2] - up_true).square().sum(-1)
+                  + gamma * (frame[:, :, :2] - rotation[:, :, :2]).square().sum((1, 2)))
+        axes = (up + direct).mean() + 0.5 * gamma * front.mean()
+        gram = frame.transpose(1, 2) @ frame
         orthonormality = (gram - torch.eye(3, dtype=gram.dtype, device=gram.device)).square().sum((1, 2)).mean()
     else:
         line = 1 - (out["axis"] * up_true).sum(-1).square()
