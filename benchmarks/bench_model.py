@@ -1,6 +1,6 @@
 """SCARP network cost: parameters, inference time at batch 1 (the network alone, and
-``Completer.complete`` of a 1,024-point cloud with and without the ICP refinement) and
-training-step time at batch 16.
+``Completer.complete`` of the README's example with the shipped mug weights, with and
+without the ICP refinement) and training-step time at batch 16.
 
 Run on demand, not in CI, on an idle machine:
 
@@ -11,10 +11,12 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import torch
 
 from scarp import Completer
+from scarp.io import read_points
 from scarp.model import Scarp, ScarpConfig, count_parameters
 from scarp.train.losses import scarp_losses
 
@@ -40,9 +42,9 @@ def main() -> None:
             times.append(time.perf_counter() - start)
     network = sorted(times)[len(times) // 2]
     print(f"inference, batch 1: median {1e3 * network:.1f} ms")
-    cloud = torch.randn(1024, 3).double().numpy() * [0.05, 0.04, 0.03]
+    cloud = read_points(Path(__file__).parents[1] / "examples" / "mug_partial.ply").points
     for refine in (False, True):
-        completer = Completer(model, "mug", {}, refine=refine)
+        completer = Completer.from_pretrained("mug", refine=refine)
         completer.complete(cloud)
         times = []
         for _ in range(args.repeat):
@@ -50,8 +52,8 @@ def main() -> None:
             completer.complete(cloud)
             times.append(time.perf_counter() - start)
         median = sorted(times)[len(times) // 2]
-        print(f"Completer.complete, 1,024 points, refine={refine}: median {1e3 * median:.1f} ms "
-              f"({median / network:.2f}x the network alone)")
+        print(f"Completer.complete, README example ({len(cloud):,} points), refine={refine}: "
+              f"median {1e3 * median:.1f} ms ({median / network:.2f}x the network alone)")
     model.train()
     optimiser = torch.optim.Adam(model.parameters())
     batch = dict(full=torch.rand(16, model.output_points, 3) - 0.5, rotation=torch.eye(3).expand(16, 3, 3),
