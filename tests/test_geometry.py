@@ -74,7 +74,7 @@ def test_align_to_observed_moves_the_completion_onto_the_observation():
     observed = surface[:200]
     error = Rotation.from_rotvec([0.0, 0.1, -0.06]).as_matrix()
     completion = surface @ error.T + [0.04, 0.0, -0.03]
-    fix, shift = align_to_observed(completion, observed, max_distance=0.5, iterations=60)
+    fix, shift = align_to_observed(completion, observed, reach=0.5, iterations=60)
     np.testing.assert_allclose(completion @ fix.T + shift, surface, atol=1e-8)
     assert np.allclose(fix @ fix.T, np.eye(3)) and np.linalg.det(fix) > 0
 

@@ -57,19 +57,22 @@ def icp(source: np.ndarray, target: np.ndarray, *, max_distance: float, iteratio
     return rotation, translation
 
 
-def align_to_observed(completion: np.ndarray, observed: np.ndarray, *, max_distance: float,
+def align_to_observed(completion: np.ndarray, observed: np.ndarray, *, reach: float = 0.5,
                       iterations: int = 30) -> tuple[np.ndarray, np.ndarray]:
     """The rigid motion that moves a completion onto the points it was completed from.
 
     Args:
         completion: (M, 3) completed points in the observed frame.
         observed: (N, 3) observed points, part of the same surface.
-        max_distance: correspondence cut-off, in the points' units.
+        reach: correspondence cut-off, in units of the observed points' RMS radius about
+            their mean, so the result does not depend on units.
         iterations: ICP steps at most.
 
     Returns:
         ``(R, t)``: (3, 3) and (3,) with ``completion @ R.T + t`` the refined completion; a pose
         ``(R′, t′, s′)`` of the completion becomes ``(R R′, t′ @ R.T + t, s′)``.
     """
-    rotation, translation = icp(observed, completion, max_distance=max_distance, iterations=iterations)
+    observed = np.asarray(observed, dtype=np.float64)
+    radius = np.sqrt(((observed - observed.mean(axis=0)) ** 2).sum(axis=1).mean())
+    rotation, translation = icp(observed, completion, max_distance=reach * radius, iterations=iterations)
     return rotation.T, -translation @ rotation

@@ -26,8 +26,6 @@ import numpy as np
 from scarp.errors import ScarpError
 
 MIN_POINTS = 64
-REFINE_DISTANCE = 0.5
-"""ICP correspondence cut-off of the rigid refinement, in units of the input's RMS radius about its mean."""
 
 
 def explained_fraction(observed: np.ndarray, completion: np.ndarray) -> float:
@@ -171,7 +169,7 @@ class Completer:
         # The network ran on the input centred and divided by its extent; so does the refinement.
         points, rotation, translation = out["output"][j], out["rotation"][j], out["translation"][j]
         if self.refine:
-            fix, shift = align_to_observed(points, local, max_distance=REFINE_DISTANCE)
+            fix, shift = align_to_observed(points, local)
             points, rotation, translation = points @ fix.T + shift, fix @ rotation, translation @ fix.T + shift
         points = points * extent + centre
         scale = float(out["scale"][j] * extent)

@@ -50,7 +50,6 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
     from scarp.data.records import load_split, read_meta
     from scarp.metrics import chamfer_distance, earth_movers_distance, fscore
     from scarp.geometry import align_to_observed
-    from scarp.inference.completer import REFINE_DISTANCE
     from scarp.inference.weights import load_run
     from scarp.train.loop import network_inputs
 
@@ -87,11 +86,10 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
             pose = dict(emd_x1e2=1e2 * earth_movers_distance(out["canonical"][j], canonical_truth).value,
                         scale=float(abs(out["scale"][j] - s) / s))
             observed = inputs[j].double().numpy()
-            extent = np.sqrt(((observed - observed.mean(axis=0)) ** 2).sum(axis=1).mean())
             for name in learned:
                 variants = [("", np.eye(3), np.zeros(3))]
                 if refine:
-                    motion = align_to_observed(posed[name][j], observed, max_distance=REFINE_DISTANCE * extent)
+                    motion = align_to_observed(posed[name][j], observed)
                     variants.append(("+icp", *motion))
                 for suffix, fix, shift in variants:
                     points = (posed[name][j] @ fix.T + shift) / s
