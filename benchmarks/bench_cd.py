@@ -19,7 +19,9 @@ from pathlib import Path
 import numpy as np
 
 OPEN3D = """
-import sys, numpy as np, open3d as o3d
+import sys, numpy as np
+from scarp.open3d_import import import_open3d
+o3d = import_open3d()
 a = o3d.io.read_point_cloud(sys.argv[1]); b = o3d.io.read_point_cloud(sys.argv[2])
 d1 = np.asarray(a.compute_point_cloud_distance(b)); d2 = np.asarray(b.compute_point_cloud_distance(a))
 print((d1 ** 2).mean() + (d2 ** 2).mean())

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from scarp.open3d_import import import_open3d
 from scarp.metrics import chamfer_as, chamfer_distance
 
 
@@ -29,7 +30,7 @@ def test_pdal_sum_grows_with_n_while_cd_l2_does_not(pair):
 
 
 def test_open3d_distances_match(pair):
-    o3d = pytest.importorskip("open3d")
+    o3d = import_open3d()
     x, y = pair
     a = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(x))
     b = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(y))

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from conftest import REAL_OBJECTS, run_scarp
+from scarp.open3d_import import import_open3d
 from scarp.errors import ScarpError
 from scarp.io import FORMATS, PointCloud, read_bytes, read_points, write_points
 
@@ -67,7 +68,7 @@ def test_write_refuses_mesh_format_and_missing_folder(tmp_path, cloud):
 
 @pytest.mark.parametrize("ascii_", [True, False])
 def test_reads_open3d_ply_and_pcd(tmp_path, rng, ascii_):
-    o3d = pytest.importorskip("open3d")
+    o3d = import_open3d()
     points = rng.normal(size=(100, 3))
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     pc.normals = o3d.utility.Vector3dVector(rng.normal(size=(100, 3)))
@@ -84,7 +85,7 @@ def test_reads_open3d_ply_and_pcd(tmp_path, rng, ascii_):
 
 
 def test_open3d_reads_what_we_write(tmp_path, cloud):
-    o3d = pytest.importorskip("open3d")
+    o3d = import_open3d()
     for name, encoding in (("a.ply", "binary"), ("b.ply", "ascii"), ("c.pcd", "binary_compressed"),
                            ("d.pcd", "ascii")):
         write_points(tmp_path / name, cloud, encoding=encoding)
