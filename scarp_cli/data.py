@@ -17,12 +17,27 @@ PoseOpt = Annotated[str, typer.Option("--pose", help="so3: uniformly random rota
 MethodOpt = Annotated[str, typer.Option("--method", help="raycast: a depth camera's view; halfspace: ConDor's random-plane cut.")]
 
 
+WorkersOpt = Annotated[int, typer.Option("--workers", help="Processes (0: one per core).")]
+NoiseOpt = Annotated[float, typer.Option("--noise", help="Range noise, std relative to the range.")]
+DropoutOpt = Annotated[float, typer.Option("--dropout", help="Fraction of pixels dropped.")]
+FlyingOpt = Annotated[float, typer.Option("--flying", help="Fraction of depth-edge pixels that become flying pixels.")]
+StrayOpt = Annotated[float, typer.Option("--stray", help="Largest fraction of stray points in a view (each view draws its own).")]
+
+
+def _workers(workers: int) -> int:
+    import os
+
+    if workers < 0:
+        raise ScarpError(f"--workers must be 0 (one per core) or more, not {workers}")
+    return workers or len(os.sched_getaffinity(0))
+
+
 def _view_config(*, n_partial: int, n_full: int, pose: str, method: str, resolution: int, noise: float,
-                 dropout: float):
+                 dropout: float, flying: float, stray: float):
     from scarp.data.views import ViewConfig
 
     return ViewConfig(n_partial=n_partial, n_full=n_full, pose=pose, method=method, resolution=resolution,
-                      range_noise=noise, dropout=dropout).check()
+                      range_noise=noise, dropout=dropout, flying=flying, stray=stray).check()
 
 
 @data_app.command("synth")
@@ -32,26 +47,33 @@ def data_synth_command(
     n: Annotated[int, typer.Option("--n", help="Samples in all splits together (80/10/10 train/val/test by shape).")],
     out: Annotated[str, typer.Option("--out", help="Dataset folder to create.")],
     seed: Annotated[int, typer.Option("--seed", help="Master seed; equal seeds give equal bytes.")] = 0,
-    workers: Annotated[int, typer.Option("--workers", help="Processes.")] = 1,
+    workers: WorkersOpt = 0,
     views_per_shape: Annotated[int, typer.Option("--views-per-shape", help="Views drawn of each shape.")] = 2,
     n_partial: Annotated[int, typer.Option("--n-partial", help="Points per partial view.")] = 1024,
     n_full: Annotated[int, typer.Option("--n-full", help="Points on each full shape.")] = 2048,
     pose: PoseOpt = "so3",
     method: MethodOpt = "raycast",
     resolution: Annotated[int, typer.Option("--resolution", help="Depth image width and height, pixels.")] = 128,
-    noise: Annotated[float, typer.Option("--noise", help="Range noise, std relative to the range.")] = 0.0,
-    dropout: Annotated[float, typer.Option("--dropout", help="Fraction of pixels dropped.")] = 0.0,
+    noise: NoiseOpt = 0.003,
+    dropout: DropoutOpt = 0.1,
+    flying: FlyingOpt = 0.2,
+    stray: StrayOpt = 0.03,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a non-empty --out.")] = False,
 ) -> None:
-    """Generate procedural shapes of a category and ray-cast partial views of them in random poses."""
+    """Generate procedural shapes of a category and ray-cast partial views of them in random poses.
+
+    The defaults imitate a depth camera: range noise, dropped pixels, flying
+    pixels at depth edges and a few stray points; `--noise 0 --dropout 0
+    --flying 0 --stray 0` gives clean views.
+    """
     from scarp.data.synth import Recipe, synthesize
 
     view = _view_config(n_partial=n_partial, n_full=n_full, pose=pose, method=method, resolution=resolution,
-                        noise=noise, dropout=dropout)
+                        noise=noise, dropout=dropout, flying=flying, stray=stray)
     recipe = Recipe(category=category, n=n, seed=seed, views_per_shape=views_per_shape, view=view).check()
     with counting_progress(f"synth {category}") as progress:
         task = progress.add_task("synth", total=n)
-        meta = synthesize(recipe=recipe, out=out, workers=workers, overwrite=overwrite,
+        meta = synthesize(recipe=recipe, out=out, workers=_workers(workers), overwrite=overwrite,
                           progress=lambda k: progress.advance(task, k))
     say(f"wrote {out}: " + ", ".join(f"{k} {v}" for k, v in meta["counts"].items()))
 
@@ -66,26 +88,32 @@ def data_from_meshes_command(
     views: Annotated[int, typer.Option("--views", help="Views per mesh.")] = 4,
     split: Annotated[str, typer.Option("--split", help="Split the records go to.")] = "test",
     seed: Annotated[int, typer.Option("--seed", help="Seed of poses and views.")] = 0,
-    workers: Annotated[int, typer.Option("--workers", help="Processes.")] = 1,
+    workers: WorkersOpt = 0,
     n_partial: Annotated[int, typer.Option("--n-partial", help="Points per partial view.")] = 1024,
     n_full: Annotated[int, typer.Option("--n-full", help="Points on each full shape.")] = 2048,
     pose: PoseOpt = "so3",
     method: MethodOpt = "raycast",
+    resolution: Annotated[int, typer.Option("--resolution", help="Depth image width and height, pixels.")] = 128,
+    noise: NoiseOpt = 0.0,
+    dropout: DropoutOpt = 0.0,
+    flying: FlyingOpt = 0.0,
+    stray: StrayOpt = 0.0,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a non-empty --out.")] = False,
 ) -> None:
     """Normalise a folder of meshes to the canonical convention and record partial views of each.
 
     Meshes are centred on their surface centroid, scaled to unit max radius and
-    turned so their up axis is +z. Their front (+x) is kept as it is.
+    turned so their up axis is +z. Their front (+x) is kept as it is. The views
+    are clean unless the sensor options ask otherwise: these are test sets.
     """
     from scarp.data.synth import from_meshes
 
-    view = _view_config(n_partial=n_partial, n_full=n_full, pose=pose, method=method, resolution=128, noise=0.0,
-                        dropout=0.0)
+    view = _view_config(n_partial=n_partial, n_full=n_full, pose=pose, method=method, resolution=resolution, noise=noise,
+                        dropout=dropout, flying=flying, stray=stray)
     with counting_progress(f"meshes {category}") as progress:
         task = progress.add_task("meshes", total=None)
         meta = from_meshes(folder=folder, category_name=category, out=out, up=up, views=views, seed=seed,
-                           split=split, view=view, workers=workers, overwrite=overwrite,
+                           split=split, view=view, workers=_workers(workers), overwrite=overwrite,
                            progress=lambda k: progress.advance(task, k))
     say(f"wrote {out}: {len(meta['recipe']['files'])} meshes, " +
          ", ".join(f"{k} {v}" for k, v in meta["counts"].items()))
@@ -103,16 +131,26 @@ def render_command(
     up: Annotated[str, typer.Option("--up", help="Axis drawn upwards: z or y.")] = "z",
     point_size: Annotated[float, typer.Option("--point-size", help="Marker size.")] = 1.0,
     sample: SampleOpt = None,
+    grasps: Annotated[Optional[str], typer.Option("--grasps", help="A `scarp grasp` JSON file: its grasps are drawn over every panel.")] = None,
+    top: Annotated[int, typer.Option("--top", help="With --grasps, draw this many of the best grasps.")] = 5,
 ) -> None:
     """Draw point clouds into a PNG, headless: e.g. a partial view in blue and its completion in red.
 
-    Without --grid all files overlay in one panel, coloured blue, red, green, ...
+    Without --grid all files overlay in one panel, coloured blue, red, green, ...; grasps come last.
     """
     from scarp.io import read_points
     from scarp.viz import render_panels
 
     groups = [f.split("+") for f in files] if grid else [files]
     panels = [[read_points(p, sample=sample or 4096).points for p in group] for group in groups]
+    if grasps:
+        import numpy as np
+
+        from scarp.grasp.files import read_grasps
+
+        outlines = read_grasps(grasps)[0][:top]
+        if outlines:
+            panels = [panel + [np.vstack(outlines)] for panel in panels]
     captions = titles.split(",") if titles else None
     if captions is not None and len(captions) != len(panels):
         raise ScarpError(f"--titles gives {len(captions)} captions for {len(panels)} panels")

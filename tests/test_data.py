@@ -1,5 +1,6 @@
 """Procedural shapes, ray-cast views and dataset records."""
 
+import dataclasses
 import hashlib
 import json
 
@@ -53,7 +54,7 @@ def test_shapes_vary_and_repeat():
 @pytest.mark.parametrize("pose", ["so3", "tabletop"])
 def test_partial_points_lie_on_the_surface(pose):
     shape = make_shape("chair", 3)
-    viewer = Viewer(shape.vertices, shape.faces, ViewConfig(pose=pose))
+    viewer = Viewer(shape.vertices, shape.faces, ViewConfig(pose=pose, range_noise=0, dropout=0, flying=0, stray=0))
     for k in range(5):
         view = viewer.view(np.random.default_rng(k))
         assert viewer.distance_to_surface(view.partial_canonical).max() <= 1e-5
@@ -72,6 +73,26 @@ def test_partial_view_shows_one_side():
     eye_c = (view.eye - view.translation) @ view.rotation / view.scale
     facing = (view.partial_canonical @ eye_c) / np.linalg.norm(eye_c)
     assert np.mean(facing > -0.2) > 0.9
+
+
+def test_flying_pixels_and_stray_points_are_off_the_surface_and_counted():
+    shape = make_shape("mug", 2)
+    clean = ViewConfig(range_noise=0, dropout=0, flying=0, stray=0)
+    viewer = Viewer(shape.vertices, shape.faces, dataclasses.replace(clean, stray=0.2))
+    for k in range(4):
+        view = viewer.view(np.random.default_rng(k))
+        off = viewer.distance_to_surface(view.partial_canonical) > 1e-4
+        assert off.mean() <= 0.2 + 1e-9
+        back = invert_pose(view.partial.astype(np.float64), view.rotation, view.translation, view.scale)
+        np.testing.assert_allclose(back, view.partial_canonical, atol=1e-5 * max(1, np.abs(view.translation).max()))
+        low, high = view.partial[~off].min(axis=0), view.partial[~off].max(axis=0)
+        grown = 0.75 * (high - low) + 1e-6
+        assert (np.abs(view.partial[off] - (low + high) / 2) <= grown * 1.01 + 1e-3).all()
+    flying = Viewer(shape.vertices, shape.faces, dataclasses.replace(clean, flying=1.0))
+    views = [flying.view(np.random.default_rng(k)) for k in range(4)]
+    distance = np.concatenate([flying.distance_to_surface(v.partial_canonical) for v in views])
+    # Every edge pixel flies, by up to one radius behind the surface; the rest stay on it.
+    assert 0.02 < (distance > 1e-3).mean() < 0.6 and distance.max() <= 1.0 + 1e-3
 
 
 def test_noise_and_dropout_move_points_off_the_surface():

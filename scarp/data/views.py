@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from scarp.errors import ScarpError
+from scarp.open3d_import import import_open3d
 from scarp.geometry import random_rotation
 from scarp.geometry.transforms import apply_pose
 
@@ -36,6 +37,13 @@ class ViewConfig:
         distance: (near, far) camera distance, in units of the object's radius.
         range_noise: standard deviation of the range noise, relative to the range.
         dropout: fraction of pixels dropped at random.
+        flying: fraction of the pixels at a depth edge (a hit beside a miss)
+            that become flying pixels: pushed back along their ray by up to
+            one object radius, as time-of-flight and stereo sensors mix the
+            depths of an edge with the background's.
+        stray: the largest fraction of stray points in a view; each view
+            replaces a fraction drawn uniformly in [0, stray] of its points by
+            points uniform in its bounding box grown by 50 %.
         scale: (low, high) of the object's scale s, drawn log-uniformly.
         max_tries: views drawn before giving up on a shape.
     """
@@ -48,8 +56,10 @@ class ViewConfig:
     fov_deg: float = 50.0
     resolution: int = 128
     distance: tuple[float, float] = (2.5, 4.0)
-    range_noise: float = 0.0
-    dropout: float = 0.0
+    range_noise: float = 0.003
+    dropout: float = 0.1
+    flying: float = 0.2
+    stray: float = 0.03
     scale: tuple[float, float] = (0.05, 0.5)
     max_tries: int = 20
 
@@ -67,6 +77,8 @@ class ViewConfig:
             raise ScarpError(f"camera distance must satisfy 1 < near <= far (object radii), not {self.distance}")
         if self.range_noise < 0 or not 0 <= self.dropout < 1:
             raise ScarpError("range_noise must be >= 0 and dropout in [0, 1)")
+        if not 0 <= self.flying <= 1 or not 0 <= self.stray < 0.5:
+            raise ScarpError("flying must lie in [0, 1] and stray in [0, 0.5)")
         if not 0 < self.scale[0] <= self.scale[1]:
             raise ScarpError(f"scale range must be positive and ordered, not {self.scale}")
         return self
@@ -81,7 +93,8 @@ class View:
 
     Attributes:
         partial: (n_partial, 3) float32 observed points, in the observed pose.
-        partial_canonical: (n_partial, 3) float64 the same points in the canonical frame, before noise.
+        partial_canonical: (n_partial, 3) float64 the same points in the canonical frame, before
+            range noise (flying pixels and stray points are where they were observed).
         rotation: (3, 3) R.
         translation: (3,) t.
         scale: s.
@@ -130,7 +143,7 @@ class Viewer:
     """
 
     def __init__(self, vertices: np.ndarray, faces: np.ndarray, config: ViewConfig):
-        import open3d as o3d
+        o3d = import_open3d()
 
         self.config = config.check()
         self.vertices, self.faces = vertices, faces
@@ -168,13 +181,29 @@ class Viewer:
                     # Range noise moves each point along its ray.
                     ray = observed - eye
                     observed = eye + ray * (1 + self.config.range_noise * rng.normal(size=(len(ray), 1)))
+                if self.config.stray > 0:
+                    observed, canonical = self._add_stray(observed, canonical, rotation, translation, scale, rng)
                 return View(observed.astype(np.float32), canonical, rotation, translation, scale, eye)
         raise ScarpError(f"no view with {self.config.n_partial} points in {self.config.max_tries} tries; "
                          "raise the resolution or lower n_partial")
 
+    def _add_stray(self, observed, canonical, rotation, translation, scale, rng):
+        """Replace a random share of the points by points uniform in the view's box grown by 50 %."""
+        count = int(round(rng.uniform(0, self.config.stray) * len(observed)))
+        if count == 0:
+            return observed, canonical
+        low, high = observed.min(axis=0), observed.max(axis=0)
+        middle, half = (low + high) / 2, 0.75 * (high - low)
+        stray = rng.uniform(middle - half, middle + half, size=(count, 3))
+        which = rng.choice(len(observed), count, replace=False)
+        observed, canonical = observed.copy(), canonical.copy()
+        observed[which] = stray
+        canonical[which] = (stray - translation) @ rotation / scale
+        return observed, canonical
+
     def _cast(self, rotation, translation, scale, eye, rng, resolution: int) -> np.ndarray:
         """Canonical-frame hits (K, 3) of a resolution² pinhole image from ``eye`` (observed frame)."""
-        import open3d as o3d
+        o3d = import_open3d()
 
         eye_c = (eye - translation) @ rotation / scale
         up_world = np.array([0.0, 0.0, 1.0]) if self.config.pose == "tabletop" else rng.normal(size=3)
@@ -187,15 +216,24 @@ class Viewer:
             eye=o3d.core.Tensor(eye_c.astype(np.float32)), up=o3d.core.Tensor(up_c.astype(np.float32)),
             width_px=resolution, height_px=resolution)
         rays = rays.numpy().reshape(-1, 6)
-        if self.config.dropout > 0:
-            rays = rays[rng.random(len(rays)) >= self.config.dropout]
-        t_hit = self._scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()
+        t_hit = self._scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy().astype(np.float64)
         hit = np.isfinite(t_hit)
-        rays, t_hit = rays[hit].astype(np.float64), t_hit[hit].astype(np.float64)
+        if self.config.flying > 0:
+            image = hit.reshape(resolution, resolution)
+            padded = np.pad(image, 1, constant_values=False)
+            edge = image & ~(padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:])
+            flying = edge.ravel() & (rng.random(len(t_hit)) < self.config.flying)
+            # Pushed back by up to one object radius (1 in the canonical frame) along the unit ray.
+            length = np.linalg.norm(rays[:, 3:], axis=1).astype(np.float64)
+            t_hit[flying] += rng.uniform(0, 1, size=int(flying.sum())) / length[flying]
+        keep = hit
+        if self.config.dropout > 0:
+            keep = hit & (rng.random(len(t_hit)) >= self.config.dropout)
+        rays, t_hit = rays[keep].astype(np.float64), t_hit[keep]
         return rays[:, :3] + rays[:, 3:] * t_hit[:, None]
 
     def distance_to_surface(self, points: np.ndarray) -> np.ndarray:
         """(N,) unsigned distance of canonical points (N, 3) to the mesh."""
-        import open3d as o3d
+        o3d = import_open3d()
 
         return self._scene.compute_distance(o3d.core.Tensor(points.astype(np.float32))).numpy()
