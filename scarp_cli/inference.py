@@ -23,9 +23,16 @@ CategoryOpt = Annotated[str, typer.Option("--category", help="A category with in
 WeightsOpt = Annotated[Optional[str], typer.Option("--weights", help="Your own model: a weights card (.json), its .safetensors, or a `scarp train` run folder.")]
 GlobOpt = Annotated[str, typer.Option("--glob", help="Files to take from folder inputs (searched recursively).")]
 RefineOpt = Annotated[bool, typer.Option("--refine/--no-refine", help="Move the completion rigidly onto the observed points (ICP) and correct the pose with it.")]
+CleanOpt = Annotated[bool, typer.Option("--clean/--no-clean", help="First remove stray points, a supporting table and loose clusters from each input.")]
 
 
 def _finish_batch(summary, what: str) -> None:
+    if len(summary.written) == 1 and summary.written[0] != "-":
+        say(f"scarp: wrote {summary.written[0]}")
+    elif len(summary.written) > 1:
+        import os
+
+        say(f"scarp: wrote {len(summary.written)} files under {os.path.commonpath(summary.written)}")
     for source, message in summary.failures:
         say(f"scarp: failed: {message if message.startswith(source) else source + ': ' + message}")
     say(f"scarp: {summary.done} {what}, {summary.skipped} skipped, {len(summary.failures)} failed")
@@ -37,10 +44,10 @@ def _finish_batch(summary, what: str) -> None:
 @handle_errors
 def complete_command(
     inputs: Annotated[list[str], typer.Argument(help="Files, folders (recursive) or '-' for stdin.")],
-    out: Annotated[str, typer.Option("-o", "--out", help="Output file, folder (mirrors the input tree) or '-' for stdout.")],
+    out: Annotated[Optional[str], typer.Option("-o", "--out", help="Output file, folder (mirrors the input tree) or '-' for stdout. Default: scan.ply gives scan.completed.ply beside it, a folder scans/ gives scans.completed/, '-' gives stdout.")] = None,
     category: CategoryOpt = "auto",
     weights: WeightsOpt = None,
-    merge: Annotated[bool, typer.Option("--merge", help="Add the observed points to the output.")] = False,
+    merge: Annotated[bool, typer.Option("--merge", help="Add the observed points (those the cleaning kept) to the output.")] = False,
     format: Annotated[Optional[str], typer.Option("--format", help="Format of '-' input and of the outputs (default: as the input).")] = None,
     pose_json: Annotated[bool, typer.Option("--pose-json", help="Write the pose beside each output as <output>.pose.json.")] = False,
     skip_existing: Annotated[bool, typer.Option("--skip-existing", help="Leave outputs that exist alone.")] = False,
@@ -49,19 +56,26 @@ def complete_command(
     sample: SampleOpt = None,
     workers: Annotated[int, typer.Option("--workers", help="Threads reading the input files.")] = 1,
     refine: RefineOpt = True,
+    clean: CleanOpt = True,
 ) -> None:
     """Complete partial point clouds: the whole object, in the pose and units it was observed in.
 
+    \b
+    scarp complete scan.ply                  writes scan.completed.ply
+    scarp complete scans/                    writes scans.completed/, mirroring the tree
+    cat scan.ply | scarp complete - --format ply > full.ply
+
     Failed files are reported and skipped; the exit code is 1 if any failed.
     """
-    from scarp.inference.files import complete_files
+    from scarp.inference.files import complete_files, expand_inputs
 
+    total = len(expand_inputs(inputs, glob=glob))
     with counting_progress("complete") as progress:
-        task = progress.add_task("complete", total=None)
+        task = progress.add_task("complete", total=total)
         summary = complete_files(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
                                  format=format, pose_json=pose_json, skip_existing=skip_existing,
                                  overwrite=overwrite, glob=glob, sample=sample, workers=workers,
-                                 refine=refine, progress=lambda k: progress.advance(task, k))
+                                 refine=refine, clean=clean, progress=lambda k: progress.advance(task, k))
     _finish_batch(summary, "completed")
 
 
@@ -76,13 +90,14 @@ def pose_command(
     glob: GlobOpt = "*",
     sample: SampleOpt = None,
     refine: RefineOpt = True,
+    clean: CleanOpt = True,
 ) -> None:
     """Print the pose of each object: rotation, quaternion (w, x, y, z), translation, scale, 4x4 matrix."""
     from scarp.inference.files import Summary, pose_files
 
     summary = Summary()
     for record in pose_files(inputs=inputs, category=category, weights=weights, glob=glob, format=format,
-                             sample=sample, refine=refine, summary=summary):
+                             sample=sample, refine=refine, clean=clean, summary=summary):
         if json_out:
             print(json.dumps(record), flush=True)
         else:
@@ -97,20 +112,27 @@ def pose_command(
 @handle_errors
 def canonicalize_command(
     input: Annotated[str, typer.Argument(help="A point cloud file, or '-' for stdin.")],
-    out: Annotated[str, typer.Option("-o", "--out", help="Output file for the observed points in the canonical frame.")],
+    out: Annotated[Optional[str], typer.Option("-o", "--out", help="Output file for the observed points in the canonical frame. Default: scan.ply gives scan.canonical.ply beside it, '-' gives stdout.")] = None,
     category: CategoryOpt = "auto",
     weights: WeightsOpt = None,
     completed: Annotated[bool, typer.Option("--completed", help="Also write the canonical completion, as <out>_completed.")] = False,
     format: FormatOpt = None,
     sample: SampleOpt = None,
     refine: RefineOpt = True,
+    clean: CleanOpt = True,
+    overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace an output that exists.")] = False,
 ) -> None:
-    """Map the observed points into the category's canonical frame (centroid 0, unit radius, +z up, +x front)."""
+    """Map the observed points into the category's canonical frame (centroid 0, unit radius, +z up, +x front).
+
+    \b
+    scarp canonicalize scan.ply              writes scan.canonical.ply
+    """
     from scarp.inference.files import canonicalize_file
 
     record = canonicalize_file(input=input, out=out, category=category, weights=weights, completed=completed,
-                               format=format, sample=sample, refine=refine)
-    say(f"{record['category']} (score {record['score']:.3f}), scale {record['scale']:.6g}: wrote {out}")
+                               format=format, sample=sample, refine=refine, clean=clean, overwrite=overwrite)
+    where = "stdout" if record["out"] == "-" else record["out"]
+    say(f"{record['category']} (score {record['score']:.3f}), scale {record['scale']:.6g}: wrote {where}")
 
 
 @app.command("models")

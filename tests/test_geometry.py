@@ -84,3 +84,26 @@ def test_icp_without_pairs_in_reach_is_the_identity():
 
     rotation, translation = icp(np.zeros((5, 3)), np.full((5, 3), 10.0), max_distance=1.0)
     assert np.array_equal(rotation, np.eye(3)) and np.array_equal(translation, np.zeros(3))
+
+
+def test_the_flipped_start_recovers_the_other_front():
+    from conftest import REPO
+    from scarp.geometry import align_to_observed
+    from scarp.geometry.registration import half_turn
+    from scarp.io import read_points
+
+    full = read_points(REPO / "examples" / "mug_full.ply").points.astype(np.float64)
+    observed = read_points(REPO / "examples" / "mug_partial.ply").points.astype(np.float64)
+    centre = full.mean(axis=0)
+    up = np.array([0.3, -0.2, 0.93]) / np.linalg.norm([0.3, -0.2, 0.93])
+    rotation, shift = half_turn(up, centre)
+    np.testing.assert_allclose(rotation @ rotation.T, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(rotation @ up, up, atol=1e-12)
+    np.testing.assert_allclose(centre @ rotation.T + shift, centre, atol=1e-12)
+    # A completion with the wrong front: the flipped start undoes the half turn, a plain ICP cannot.
+    wrong = full @ rotation.T + shift
+    fix, move = align_to_observed(wrong, observed, flip=(up, centre))
+    plain = align_to_observed(wrong, observed)
+    error = np.abs(wrong @ fix.T + move - full).max()
+    assert error < 0.05 * np.abs(full - centre).max()
+    assert np.abs(wrong @ plain[0].T + plain[1] - full).max() > 10 * error

@@ -120,9 +120,11 @@ def test_cli_complete_file_folder_and_pipe(env, tmp_path):
     assert done.returncode == 0, done.stderr
     assert read_points(tmp_path / "one.ply").points.shape == (64, 3)
     assert set(json.loads((tmp_path / "one.ply.pose.json").read_text())) >= {"rotation", "quaternion", "scale"}
-    done = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"), "--merge", "--workers", "2")
+    done = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"), "--merge", "--workers", "2", "--pose-json")
     assert done.returncode == 0, done.stderr
-    assert read_points(tmp_path / "out" / "shelf" / "b.pcd").points.shape == (64 + 300, 3)
+    kept = json.loads((tmp_path / "out" / "shelf" / "b.pcd.pose.json").read_text())["observed_points"]
+    assert 0.8 * 300 <= kept <= 300
+    assert read_points(tmp_path / "out" / "shelf" / "b.pcd").points.shape == (64 + kept, 3)
     again = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"), "--skip-existing")
     assert again.returncode == 0 and "2 skipped" in again.stderr.decode()
     piped = run_scarp("complete", "-", "-o", "-", "--format", "ply", stdin=(scans / "a.ply").read_bytes())
@@ -144,12 +146,46 @@ def test_cli_pose_json_and_canonicalize(env, tmp_path):
     write_points(tmp_path / "a.ply", _cloud(8))
     done = run_scarp("pose", str(tmp_path / "a.ply"), "--json")
     record = json.loads(done.stdout)
-    assert list(record) == ["file", "rotation", "quaternion", "translation", "scale", "matrix", "category", "score"]
+    assert list(record) == ["file", "rotation", "quaternion", "translation", "scale", "matrix", "category", "score",
+                            "observed_points", "input_points"]
+    assert record["input_points"] == 300 and record["observed_points"] <= 300
     matrix = np.array(record["matrix"])
     np.testing.assert_allclose(matrix[:3, :3], record["scale"] * np.array(record["rotation"]), atol=1e-9)
     done = run_scarp("canonicalize", str(tmp_path / "a.ply"), "-o", str(tmp_path / "c.ply"), "--completed")
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "c.ply").exists() and (tmp_path / "c_completed.ply").exists()
+
+
+def test_cli_bare_forms_write_beside_the_input(env, tmp_path):
+    write_points(tmp_path / "scan.ply", _cloud(9))
+    done = run_scarp("complete", "scan.ply", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert read_points(tmp_path / "scan.completed.ply").points.shape == (64, 3)
+    assert "scan.completed.ply" in done.stderr.decode() and "1/1" in done.stderr.decode()
+    again = run_scarp("complete", "scan.ply", cwd=tmp_path)
+    assert again.returncode == 2 and "--overwrite" in again.stderr.decode()
+    assert run_scarp("complete", "scan.ply", "--overwrite", cwd=tmp_path).returncode == 0
+    assert run_scarp("complete", "scan.ply", "--format", "xyz", cwd=tmp_path).returncode == 0
+    assert read_points(tmp_path / "scan.completed.xyz").points.shape == (64, 3)
+    piped = run_scarp("complete", "-", "--format", "ply", stdin=(tmp_path / "scan.ply").read_bytes(), cwd=tmp_path)
+    assert piped.returncode == 0 and piped.stdout.startswith(b"ply")
+    done = run_scarp("canonicalize", "scan.ply", cwd=tmp_path)
+    assert done.returncode == 0 and (tmp_path / "scan.canonical.ply").exists()
+    assert run_scarp("canonicalize", "scan.ply", cwd=tmp_path).returncode == 2
+    piped = run_scarp("canonicalize", "-", "--format", "ply", stdin=(tmp_path / "scan.ply").read_bytes())
+    assert piped.returncode == 0 and piped.stdout.startswith(b"ply")
+
+
+def test_cli_bare_folder_mirrors_into_a_sibling(env, tmp_path):
+    scans = tmp_path / "scans"
+    (scans / "shelf").mkdir(parents=True)
+    write_points(scans / "a.ply", _cloud(10))
+    write_points(scans / "shelf" / "b.pcd", _cloud(11))
+    done = run_scarp("complete", str(scans))
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "scans.completed" / "a.ply").exists()
+    assert (tmp_path / "scans.completed" / "shelf" / "b.pcd").exists()
+    assert sorted(p.name for p in scans.rglob("*") if p.is_file()) == ["a.ply", "b.pcd"]
 
 
 def test_cli_models_lists_installed(env):

@@ -11,6 +11,7 @@ The 4x4 matrix of the pose is ``[[s R, t], [0, 1]]``, acting on column
 vectors ``[q, 1]``.
 """
 
+from scarp.geometry.cleaning import Cleaned, clean_cloud
 from scarp.geometry.registration import align_to_observed, icp
 from scarp.geometry.transforms import (
     apply_pose,
@@ -19,4 +20,4 @@ from scarp.geometry.transforms import (
     random_rotation,
 )
 
-__all__ = ["align_to_observed", "icp", "apply_pose", "invert_pose", "pose_matrix", "random_rotation"]
+__all__ = ["Cleaned", "clean_cloud", "align_to_observed", "icp", "apply_pose", "invert_pose", "pose_matrix", "random_rotation"]

@@ -57,8 +57,23 @@ def icp(source: np.ndarray, target: np.ndarray, *, max_distance: float, iteratio
     return rotation, translation
 
 
+def truncated_error(source: np.ndarray, target: np.ndarray, max_distance: float) -> float:
+    """Mean over ``source`` (N, 3) of the distance to the nearest ``target`` (M, 3) point, each
+    capped at ``max_distance``: a robust measure of how well ``target`` explains ``source``."""
+    from scipy.spatial import cKDTree
+
+    return float(np.minimum(cKDTree(target).query(source, k=1)[0], max_distance).mean())
+
+
+def half_turn(axis: np.ndarray, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rotation by π about the line through ``centre`` (3,) along unit ``axis`` (3,), as ``(R, t)``."""
+    rotation = 2 * np.outer(axis, axis) - np.eye(3)
+    return rotation, centre - centre @ rotation.T
+
+
 def align_to_observed(completion: np.ndarray, observed: np.ndarray, *, reach: float = 0.5,
-                      iterations: int = 30) -> tuple[np.ndarray, np.ndarray]:
+                      iterations: int = 30, flip: tuple[np.ndarray, np.ndarray] | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """The rigid motion that moves a completion onto the points it was completed from.
 
     Args:
@@ -67,12 +82,25 @@ def align_to_observed(completion: np.ndarray, observed: np.ndarray, *, reach: fl
         reach: correspondence cut-off, in units of the observed points' RMS radius about
             their mean, so the result does not depend on units.
         iterations: ICP steps at most.
+        flip: ``(axis, centre)``, both (3,): also start ICP from the completion turned by π
+            about that line (the predicted up axis through the object's centre: the other
+            front), and keep whichever start explains the observed points better
+            (:func:`truncated_error`).
 
     Returns:
         ``(R, t)``: (3, 3) and (3,) with ``completion @ R.T + t`` the refined completion; a pose
         ``(R′, t′, s′)`` of the completion becomes ``(R R′, t′ @ R.T + t, s′)``.
     """
+    completion = np.asarray(completion, dtype=np.float64)
     observed = np.asarray(observed, dtype=np.float64)
     radius = np.sqrt(((observed - observed.mean(axis=0)) ** 2).sum(axis=1).mean())
-    rotation, translation = icp(observed, completion, max_distance=reach * radius, iterations=iterations)
-    return rotation.T, -translation @ rotation
+    starts = [(np.eye(3), np.zeros(3))] + ([half_turn(*flip)] if flip is not None else [])
+    best, best_error = None, np.inf
+    for start_rotation, start_shift in starts:
+        start = completion @ start_rotation.T + start_shift
+        rotation, translation = icp(observed, start, max_distance=reach * radius, iterations=iterations)
+        fix, shift = rotation.T, -translation @ rotation
+        error = truncated_error(observed, start @ fix.T + shift, reach * radius)
+        if error < best_error:
+            best, best_error = (fix @ start_rotation, start_shift @ fix.T + shift), error
+    return best

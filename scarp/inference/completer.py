@@ -5,13 +5,17 @@
 >>> result = completer.complete(points)              # points: (N, 3), any units, pose and position
 >>> result.points, result.rotation, result.scale     # doctest: +SKIP
 
-Inputs are resampled to the network's size by farthest-point sampling,
-which keeps the extreme points and so the input's extent. They are centred
-and scaled in float64 before the network sees them, so millimetres,
-kilometres and far-off positions give the same completion up to that
-similarity transform. The network's completion is then moved rigidly onto
-the observed points (ICP, cut-off half the input's RMS radius), which
-corrects the pose by the same motion; ``refine=False`` skips it.
+Each input is first cleaned (:func:`scarp.geometry.clean_cloud`: stray
+points, a supporting table and loose clusters go; ``clean=False`` skips
+it). What is left is brought to the density of the training views (a
+seeded random subsample of as many points as they had), then resampled to
+the network's size by farthest-point sampling, which keeps the extreme
+points and so the input's extent. It is centred and scaled in float64
+before the network sees it, so millimetres, kilometres and far-off
+positions give the same completion up to that similarity transform. The
+network's completion is then moved rigidly onto the observed points (ICP,
+whose cut-off of half the input's RMS radius keeps far pairs from pulling),
+which corrects the pose by the same motion; ``refine=False`` skips it.
 """
 
 from __future__ import annotations
@@ -26,6 +30,8 @@ import numpy as np
 from scarp.errors import ScarpError
 
 MIN_POINTS = 64
+TRAINING_VIEW_POINTS = 1024
+"""Points of a training view, for models whose card does not say."""
 
 
 def explained_fraction(observed: np.ndarray, completion: np.ndarray) -> float:
@@ -51,9 +57,11 @@ class Completion:
         canonical: (M, 3) completion in the canonical frame (unit max radius).
         rotation: (3, 3) R, translation: (3,) t, scale: s, with ``points = s canonical Rᵀ + t``.
         category: the model's category.
-        score: fraction of the observed points that lie within the completion's median point
-            spacing of it (1 = all explained); the spacing adapts to the object's size and the
-            number of output points.
+        score: fraction of the kept observed points that lie within the completion's median
+            point spacing of it (1 = all explained); the spacing adapts to the object's size and
+            the number of output points.
+        kept: (N,) bool, the input points taken for the object's (all of them without cleaning).
+        plane: (4,) ``(n, d)``, ``x · n + d = 0``, of the support the cleaning removed, or None.
     """
 
     points: np.ndarray
@@ -63,6 +71,8 @@ class Completion:
     scale: float
     category: str
     score: float
+    kept: np.ndarray
+    plane: np.ndarray | None = None
 
 
 class Completer:
@@ -76,18 +86,24 @@ class Completer:
         card: its weights card (or run config).
         refine: move each completion rigidly onto the observed points (ICP,
             :func:`scarp.geometry.align_to_observed`) and correct the pose with it.
+        clean: remove stray points, a supporting table and loose clusters first
+            (:func:`scarp.geometry.clean_cloud`).
     """
 
-    def __init__(self, model, category: str, card: dict, *, refine: bool = True):
+    def __init__(self, model, category: str, card: dict, *, refine: bool = True, clean: bool = True):
         self.model = model.eval()
         self.category = category
         self.card = card
         self.refine = refine
+        self.clean = clean
+        self.symmetry = card.get("symmetry", "none")
+        recipe = card.get("data", {}).get("recipe") or card.get("data_recipe") or {}
+        self.view_points = int(recipe.get("view", {}).get("n_partial", TRAINING_VIEW_POINTS))
 
     @classmethod
     def from_pretrained(cls, category: str, *, folder: str | os.PathLike | None = None,
-                        refine: bool = True) -> "Completer":
-        """The installed model of a category (``weights/<category>.safetensors``); ``refine`` as in the class."""
+                        refine: bool = True, clean: bool = True) -> "Completer":
+        """The installed model of a category (``weights/<category>.safetensors``); options as in the class."""
         from scarp.inference.weights import weights_folder
 
         folder = Path(folder) if folder else weights_folder()
@@ -95,10 +111,10 @@ class Completer:
         if not card.is_file():
             available = sorted(p.stem for p in folder.glob("*.json")) if folder.is_dir() else []
             raise ScarpError(f"no installed model for {category!r} in {folder}; installed: {', '.join(available) or 'none'}")
-        return cls.load(card, refine=refine)
+        return cls.load(card, refine=refine, clean=clean)
 
     @classmethod
-    def load(cls, path: str | os.PathLike, *, refine: bool = True) -> "Completer":
+    def load(cls, path: str | os.PathLike, *, refine: bool = True, clean: bool = True) -> "Completer":
         """Load weights: a card ``.json``, the ``.safetensors`` beside one, or a ``scarp train`` run folder."""
         from safetensors.torch import load_file
 
@@ -109,7 +125,7 @@ class Completer:
             from scarp.inference.weights import load_run
 
             model, saved = load_run(path)
-            return cls(model, saved["category"], dict(saved, path=str(path)), refine=refine)
+            return cls(model, saved["category"], dict(saved, path=str(path)), refine=refine, clean=clean)
         from scarp.inference.weights import read_card
 
         card = read_card(path)
@@ -120,7 +136,7 @@ class Completer:
             model.load_state_dict(load_file(card["path"]))
         except (RuntimeError, OSError) as error:
             raise ScarpError(f"{card['path']}: does not fit the config of its card ({str(error)[:200]})") from None
-        return cls(model, card["category"], card, refine=refine)
+        return cls(model, card["category"], card, refine=refine, clean=clean)
 
     def complete(self, points: np.ndarray | Sequence[np.ndarray]) -> Completion | list[Completion]:
         """Complete one cloud (N, 3) or a batch: a (B, N, 3) array or a list of (N_i, 3) arrays.
@@ -130,49 +146,95 @@ class Completer:
         """
         import torch
 
-        from scarp.model.ops import farthest_point_sample, gather
-
         single = isinstance(points, np.ndarray) and points.ndim == 2
         clouds = [points] if single else list(points)
-        size = self.model.config.input_points
-        inputs, frames = [], []
-        for k, cloud in enumerate(clouds):
-            cloud = np.asarray(cloud, dtype=np.float64)
-            if cloud.ndim != 2 or cloud.shape[1] != 3:
-                raise ScarpError(f"cloud {k}: expected (N, 3) points, got shape {cloud.shape}")
-            if len(cloud) < MIN_POINTS:
-                raise ScarpError(f"cloud {k}: {len(cloud)} points; completion needs at least {MIN_POINTS}")
-            if not np.isfinite(cloud).all():
-                raise ScarpError(f"cloud {k}: has NaN or Inf coordinates")
-            centre = cloud.mean(axis=0)
-            extent = np.sqrt(((cloud - centre) ** 2).sum(axis=1).mean())
-            if not extent > 1e-12 * max(1.0, np.abs(centre).max()):
-                raise ScarpError(f"cloud {k}: all points are identical; there is no shape to complete")
-            local = torch.from_numpy(((cloud - centre) / extent).astype(np.float32))[None]
-            if len(cloud) > size:
-                local = gather(local, farthest_point_sample(local, size))
-            elif len(cloud) < size:
-                # Too few points: repeat some; FPS order keeps the spread even.
-                order = farthest_point_sample(local, len(cloud))[0]
-                local = local[:, order[np.arange(size) % len(cloud)]]
-            inputs.append(local)
-            frames.append((cloud, local[0].double().numpy(), centre, extent))
+        prepared = [prepare_input(cloud, size=self.model.config.input_points, view_points=self.view_points,
+                                  clean=self.clean, name=f"cloud {k}") for k, cloud in enumerate(clouds)]
+        inputs = torch.from_numpy(np.stack([p.local for p in prepared]).astype(np.float32))
         with torch.no_grad():
-            out = {k: v.double().numpy() for k, v in self.model(torch.cat(inputs)).items()}
-        results = [self._result(out, j, *frame) for j, frame in enumerate(frames)]
+            out = {k: v.double().numpy() for k, v in self.model(inputs).items()}
+        results = [self._result(out, j, p) for j, p in enumerate(prepared)]
         return results[0] if single else results
 
-    def _result(self, out: dict, j: int, cloud: np.ndarray, local: np.ndarray, centre: np.ndarray,
-                extent: float) -> Completion:
+    def _result(self, out: dict, j: int, prepared: "Prepared") -> Completion:
         from scarp.geometry import align_to_observed
 
         # The network ran on the input centred and divided by its extent; so does the refinement.
         points, rotation, translation = out["output"][j], out["rotation"][j], out["translation"][j]
         if self.refine:
-            fix, shift = align_to_observed(points, local)
+            flip = (rotation[:, 2], translation) if self.symmetry == "none" else None
+            fix, shift = align_to_observed(points, prepared.local.astype(np.float64), flip=flip)
             points, rotation, translation = points @ fix.T + shift, fix @ rotation, translation @ fix.T + shift
+        centre, extent = prepared.centre, prepared.extent
         points = points * extent + centre
-        scale = float(out["scale"][j] * extent)
         return Completion(points=points, canonical=out["canonical"][j], rotation=rotation,
-                          translation=translation * extent + centre, scale=scale, category=self.category,
-                          score=explained_fraction(cloud, points))
+                          translation=translation * extent + centre, scale=float(out["scale"][j] * extent),
+                          category=self.category, score=explained_fraction(prepared.points, points),
+                          kept=prepared.kept, plane=prepared.plane)
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A cloud as the network sees it.
+
+    Attributes:
+        local: (size, 3) float32 network input, ``(x − centre) / extent``.
+        points: (K, 3) float64 the points it was drawn from (cleaned, at the training density).
+        centre: (3,) and extent: the mean and RMS radius of ``points``.
+        kept: (N,) bool, the input points taken for the object's.
+        plane: (4,) the support removed, or None.
+    """
+
+    local: np.ndarray
+    points: np.ndarray
+    centre: np.ndarray
+    extent: float
+    kept: np.ndarray
+    plane: np.ndarray | None
+
+
+def prepare_input(cloud: np.ndarray, *, size: int, view_points: int = TRAINING_VIEW_POINTS, clean: bool = True,
+                  name: str = "cloud") -> Prepared:
+    """Clean a cloud, bring it to the training views' density, then farthest-point sample ``size`` points.
+
+    Args:
+        cloud: (N, 3) observed points, N >= 64, any units.
+        size: points the network takes.
+        view_points: points of a training view; denser inputs are randomly subsampled to it first.
+        clean: run :func:`scarp.geometry.clean_cloud` first.
+        name: how error messages name the cloud.
+
+    Raises:
+        ScarpError: fewer than 64 points, all points identical, or non-finite values.
+    """
+    import torch
+
+    from scarp.geometry import clean_cloud
+    from scarp.model.ops import farthest_point_sample, gather
+
+    cloud = np.asarray(cloud, dtype=np.float64)
+    if cloud.ndim != 2 or cloud.shape[1] != 3:
+        raise ScarpError(f"{name}: expected (N, 3) points, got shape {cloud.shape}")
+    if len(cloud) < MIN_POINTS:
+        raise ScarpError(f"{name}: {len(cloud)} points; completion needs at least {MIN_POINTS}")
+    if not np.isfinite(cloud).all():
+        raise ScarpError(f"{name}: has NaN or Inf coordinates")
+    kept, plane = np.ones(len(cloud), dtype=bool), None
+    if clean:
+        cleaned = clean_cloud(cloud)
+        kept, plane, cloud = cleaned.kept, cleaned.plane, cleaned.points
+    if len(cloud) > view_points:
+        # The network learnt on views of this many points; FPS of a denser view is another input.
+        cloud = cloud[np.sort(np.random.default_rng(0).choice(len(cloud), view_points, replace=False))]
+    centre = cloud.mean(axis=0)
+    extent = float(np.sqrt(((cloud - centre) ** 2).sum(axis=1).mean()))
+    if not extent > 1e-12 * max(1.0, np.abs(centre).max()):
+        raise ScarpError(f"{name}: all points are identical; there is no shape to complete")
+    local = torch.from_numpy(((cloud - centre) / extent).astype(np.float32))[None]
+    if len(cloud) > size:
+        local = gather(local, farthest_point_sample(local, size))
+    elif len(cloud) < size:
+        # Too few points: repeat some; FPS order keeps the spread even.
+        order = farthest_point_sample(local, len(cloud))[0]
+        local = local[:, order[np.arange(size) % len(cloud)]]
+    return Prepared(local[0].numpy(), cloud, centre, extent, kept, plane)

@@ -2,8 +2,10 @@
 and ``scarp canonicalize`` run.
 
 A folder input is searched recursively (``glob``) and mirrored under the
-output folder. A file that fails is reported and skipped; the caller gets
-the list of failures.
+output folder. Without an output, ``scan.ply`` gives ``scan.completed.ply``
+beside it, a folder ``scans/`` gives ``scans.completed/`` and ``-`` gives
+stdout (``.canonical`` for ``scarp canonicalize``). A file that fails is
+reported and skipped; the caller gets the list of failures.
 """
 
 from __future__ import annotations
@@ -24,19 +26,44 @@ BATCH = 32
 
 @dataclass(frozen=True)
 class Item:
-    """One input: its path (or ``-``) and its path relative to the folder it was found in."""
+    """One input: its path (or ``-``), its path relative to the folder it was found in, and that
+    folder (None for a file given by name)."""
 
     source: str
     relative: Path
+    folder: str | None = None
+
+
+MESH_SUFFIXES = (".obj", ".stl", ".off", ".glb")
+
+
+def output_suffix(item: Item, format: str | None) -> str:
+    """``.<format>``, or the input's own suffix; meshes and stdin give ``.ply``."""
+    if format:
+        return f".{format}"
+    suffix = item.relative.suffix if item.source != "-" else ".ply"
+    return ".ply" if suffix.lower() in MESH_SUFFIXES else suffix
+
+
+def default_output(item: Item, tag: str, format: str | None) -> str:
+    """Where an input's result goes when no output is given: ``-`` (stdout) for stdin,
+    ``<name>.<tag><suffix>`` beside a file, the same path under ``<folder>.<tag>/`` for a folder's."""
+    if item.source == "-":
+        return "-"
+    suffix = output_suffix(item, format)
+    if item.folder is None:
+        return str(Path(item.source).with_name(item.relative.with_suffix("").name + f".{tag}{suffix}"))
+    return str(Path(item.folder.rstrip("/\\") + f".{tag}") / item.relative.with_suffix(suffix))
 
 
 @dataclass
 class Summary:
-    """What a batch did: counts and the failures, each ``(file, message)``."""
+    """What a batch did: counts, the outputs written and the failures, each ``(file, message)``."""
 
     done: int = 0
     skipped: int = 0
     failures: list[tuple[str, str]] = field(default_factory=list)
+    written: list[str] = field(default_factory=list)
 
 
 def expand_inputs(inputs: Sequence[str], *, glob: str = "*") -> list[Item]:
@@ -52,7 +79,7 @@ def expand_inputs(inputs: Sequence[str], *, glob: str = "*") -> list[Item]:
             found = sorted(p for p in path.rglob(glob) if p.is_file() and p.suffix.lower().lstrip(".") in FORMATS)
             if not found:
                 raise ScarpError(f"{text}: holds no point-cloud or mesh files matching {glob!r}")
-            items += [Item(str(p), p.relative_to(path)) for p in found]
+            items += [Item(str(p), p.relative_to(path), text) for p in found]
         else:
             items.append(Item(text, Path(path.name)))
     if not items:
@@ -60,19 +87,20 @@ def expand_inputs(inputs: Sequence[str], *, glob: str = "*") -> list[Item]:
     return items
 
 
-def completers(*, category: str, weights: str | None, refine: bool = True) -> list[Completer]:
+def completers(*, category: str, weights: str | None, refine: bool = True, clean: bool = True) -> list[Completer]:
     """The models to run: ``weights`` if given, every installed one for ``auto``, else the category's;
-    ``refine`` as in :class:`Completer`."""
+    ``refine`` and ``clean`` as in :class:`Completer`."""
     from scarp.inference.weights import installed_models
 
+    options = dict(refine=refine, clean=clean)
     if weights:
-        return [Completer.load(weights, refine=refine)]
+        return [Completer.load(weights, **options)]
     if category == "auto":
         cards = installed_models()
         if not cards:
             raise ScarpError("--category auto: no models are installed (see `scarp models`)")
-        return [Completer.load(card["path"], refine=refine) for card in cards]
-    return [Completer.from_pretrained(category, refine=refine)]
+        return [Completer.load(card["path"], **options) for card in cards]
+    return [Completer.from_pretrained(category, **options)]
 
 
 def best_completions(models: Sequence[Completer], clouds: Sequence[np.ndarray]) -> list[Completion]:
@@ -91,7 +119,8 @@ def pose_record(item: str, completion: Completion) -> dict:
     return dict(file=item, rotation=completion.rotation.tolist(), quaternion=[w, x, y, z],
                 translation=completion.translation.tolist(), scale=completion.scale,
                 matrix=pose_matrix(completion.rotation, completion.translation, completion.scale).tolist(),
-                category=completion.category, score=completion.score)
+                category=completion.category, score=completion.score,
+                observed_points=int(completion.kept.sum()), input_points=len(completion.kept))
 
 
 def _read(item: Item, format: str | None, sample: int | None) -> np.ndarray:
@@ -121,12 +150,14 @@ def _load_batch(batch: list[Item], format: str | None, sample: int | None, summa
     return loaded
 
 
-def complete_files(*, inputs: Sequence[str], out: str, category: str = "auto", weights: str | None = None,
-                   merge: bool = False, format: str | None = None, pose_json: bool = False,
-                   skip_existing: bool = False, overwrite: bool = False, glob: str = "*", sample: int | None = None,
-                   workers: int = 1, refine: bool = True, progress: Callable[[int], None] | None = None) -> Summary:
+def complete_files(*, inputs: Sequence[str], out: str | None = None, category: str = "auto",
+                   weights: str | None = None, merge: bool = False, format: str | None = None,
+                   pose_json: bool = False, skip_existing: bool = False, overwrite: bool = False, glob: str = "*",
+                   sample: int | None = None, workers: int = 1, refine: bool = True, clean: bool = True,
+                   progress: Callable[[int], None] | None = None) -> Summary:
     """Complete every input and write one output each (see the module docstring).
 
+    ``out`` None writes each result where :func:`default_output` says.
     ``workers`` threads read the files of each batch in parallel.
     """
     from scarp.io import format_of
@@ -136,26 +167,29 @@ def complete_files(*, inputs: Sequence[str], out: str, category: str = "auto", w
     if workers < 1:
         raise ScarpError(f"--workers must be at least 1, not {workers}")
     items = expand_inputs(inputs, glob=glob)
-    to_folder = len(items) > 1 or any(Path(i).is_dir() for i in inputs) or Path(out).is_dir()
+    if sum(item.source == "-" for item in items) > 1:
+        raise ScarpError("'-' (stdin) can be given once")
+    to_folder = out is not None and (len(items) > 1 or any(Path(i).is_dir() for i in inputs) or Path(out).is_dir())
     if to_folder and out == "-":
         raise ScarpError("-o - (stdout) takes one input; give a folder for several")
-    if out != "-" and not to_folder:
+    if out is not None and out != "-" and not to_folder:
         format_of(out, format)
-    models = completers(category=category, weights=weights, refine=refine)
-    summary = Summary()
+    if out is None and len(items) > 1 and any(item.source == "-" for item in items):
+        raise ScarpError("stdin goes to stdout, which takes one input; give -o FOLDER for several")
 
-    def target(item: Item) -> Path:
+    def target(item: Item) -> str:
+        if out is None:
+            return default_output(item, "completed", format)
         if not to_folder:
-            return Path(out)
-        suffix = f".{format}" if format else (item.relative.suffix if item.source != "-" else ".ply")
-        if suffix.lstrip(".") in ("obj", "stl", "off", "glb"):
-            suffix = ".ply"
-        return Path(out) / item.relative.with_suffix(suffix)
+            return out
+        return str(Path(out) / item.relative.with_suffix(output_suffix(item, format)))
 
+    models = completers(category=category, weights=weights, refine=refine, clean=clean)
+    summary = Summary()
     pending = []
     for item in items:
         path = target(item)
-        if out != "-" and path.exists() and not overwrite:
+        if path != "-" and Path(path).exists() and not overwrite:
             if skip_existing:
                 summary.skipped += 1
                 continue
@@ -165,7 +199,7 @@ def complete_files(*, inputs: Sequence[str], out: str, category: str = "auto", w
     pool = ThreadPoolExecutor(workers) if workers > 1 else None
     try:
         for batch in _batches(pending):
-            _complete_batch(batch, models, pool, summary, target=target, out=out, format=format, sample=sample,
+            _complete_batch(batch, models, pool, summary, target=target, format=format, sample=sample,
                             merge=merge, pose_json=pose_json)
             if progress:
                 progress(len(batch))
@@ -176,7 +210,7 @@ def complete_files(*, inputs: Sequence[str], out: str, category: str = "auto", w
 
 
 def _complete_batch(batch: list[Item], models: Sequence[Completer], pool, summary: Summary, *, target: Callable,
-                    out: str, format: str | None, sample: int | None, merge: bool, pose_json: bool) -> None:
+                    format: str | None, sample: int | None, merge: bool, pose_json: bool) -> None:
     from scarp.io import write_points
     from scarp.io.atomic import atomic_write
 
@@ -195,27 +229,29 @@ def _complete_batch(batch: list[Item], models: Sequence[Completer], pool, summar
     for (item, cloud), result in zip(loaded, results):
         if result is None:
             continue
-        points = np.vstack([result.points, cloud]) if merge else result.points
+        points = np.vstack([result.points, cloud[result.kept]]) if merge else result.points
         path = target(item)
         try:
-            if out != "-":
-                path.parent.mkdir(parents=True, exist_ok=True)
-            write_points("-" if out == "-" else path, points, format=format)
-            if pose_json and out != "-":
+            if path != "-":
+                Path(path).parent.mkdir(parents=True, exist_ok=True)
+            write_points(path, points, format=format)
+            if pose_json and path != "-":
+                path = Path(path)
                 record = json.dumps(pose_record(item.source, result), indent=2).encode()
                 atomic_write(path.with_suffix(path.suffix + ".pose.json"), lambda stream: stream.write(record))
             summary.done += 1
+            summary.written.append(str(path))
         except ScarpError as error:
             summary.failures.append((item.source, str(error)))
 
 
 def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | None = None, glob: str = "*",
-               format: str | None = None, sample: int | None = None, refine: bool = True,
+               format: str | None = None, sample: int | None = None, refine: bool = True, clean: bool = True,
                summary: Summary | None = None, progress: Callable[[int], None] | None = None) -> Iterator[dict]:
     """The pose record of every input that succeeds; failures go to ``summary``."""
     summary = summary if summary is not None else Summary()
     items = expand_inputs(inputs, glob=glob)
-    models = completers(category=category, weights=weights, refine=refine)
+    models = completers(category=category, weights=weights, refine=refine, clean=clean)
     for batch in _batches(items):
         for item, cloud in _load_batch(batch, format, sample, summary):
             try:
@@ -229,21 +265,27 @@ def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | 
             progress(len(batch))
 
 
-def canonicalize_file(*, input: str, out: str, category: str = "auto", weights: str | None = None,
+def canonicalize_file(*, input: str, out: str | None = None, category: str = "auto", weights: str | None = None,
                       completed: bool = False, format: str | None = None, sample: int | None = None,
-                      refine: bool = True) -> dict:
+                      refine: bool = True, clean: bool = True, overwrite: bool = False) -> dict:
     """Map the observed points to the canonical frame, ``q = (x − t) R / s``; with ``completed``
-    also write the canonical completion to ``<out stem>_completed<suffix>``."""
+    also write the canonical completion to ``<out stem>_completed<suffix>``. ``out`` None writes
+    ``<input>.canonical<suffix>`` beside the input, or stdout for ``-``. The record's ``out`` says where."""
     from scarp.geometry import invert_pose
     from scarp.io import format_of, write_points
 
+    item = Item(input, Path("stdin" if input == "-" else Path(input).name))
+    out = out if out is not None else default_output(item, "canonical", format)
+    if out != "-" and Path(out).exists() and not overwrite:
+        raise ScarpError(f"{out} exists; pass --overwrite to replace it")
     fmt = format_of(out, format)
-    cloud = _read(Item(input, Path(input).name), format, sample)
-    completion = best_completions(completers(category=category, weights=weights, refine=refine), [cloud])[0]
+    cloud = _read(item, format, sample)
+    models = completers(category=category, weights=weights, refine=refine, clean=clean)
+    completion = best_completions(models, [cloud])[0]
     write_points(out, invert_pose(cloud, completion.rotation, completion.translation, completion.scale), format=format)
     if completed:
         if out == "-":
             raise ScarpError("--completed writes a second file, so -o cannot be '-'")
         path = Path(out)
         write_points(path.with_name(f"{path.stem}_completed{path.suffix}"), completion.canonical, format=fmt.name)
-    return pose_record(input, completion)
+    return dict(pose_record(input, completion), out=out)

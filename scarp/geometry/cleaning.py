@@ -1,0 +1,226 @@
+"""Robust inputs: what a real scan holds besides the object, found and removed.
+
+A depth camera's view of an object comes with stray points, flying pixels at
+depth edges, and often the table it stands on. :func:`clean_cloud` removes
+them in three steps, each on a random subsample of at most ``max_points``
+(so a 640x480 view costs what a 160x120 one does):
+
+1. statistical outliers (:func:`statistical_inliers`, open3d's rule);
+2. a dominant plane, when it looks like a support (:func:`support_plane`);
+3. everything but the object's cluster (:func:`object_cluster`).
+
+scipy's KD-tree and sparse graph routines do the work rather than open3d's
+``remove_statistical_outlier``, ``segment_plane`` and ``cluster_dbscan``:
+importing open3d costs more than a second of every ``scarp complete`` start,
+and its RANSAC is not seeded. The tests check the first step against open3d's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Cleaned:
+    """What :func:`clean_cloud` kept.
+
+    Attributes:
+        points: (K, 3) the object's points, a subsample of the input when it had more than ``max_points``.
+        kept: (N,) bool, the input points that belong to the object (each within reach of a kept point).
+        plane: (4,) ``(n, d)`` with ``x · n + d = 0`` of the support removed, ``n`` pointing to the
+            object's side; None when no support was found.
+    """
+
+    points: np.ndarray
+    kept: np.ndarray
+    plane: np.ndarray | None
+
+
+def statistical_inliers(points: np.ndarray, *, neighbours: int = 20, std_ratio: float = 2.0) -> np.ndarray:
+    """Points whose mean distance to their ``neighbours`` nearest others is at most the mean of
+    that distance over the cloud plus ``std_ratio`` standard deviations.
+
+    Args:
+        points: (N, 3).
+
+    Returns:
+        (N,) bool.
+    """
+    from scipy.spatial import cKDTree
+
+    k = min(neighbours, len(points) - 1)
+    if k < 1:
+        return np.ones(len(points), dtype=bool)
+    distance, _ = cKDTree(points).query(points, k=k + 1)
+    mean = distance[:, 1:].mean(axis=1)
+    return mean <= mean.mean() + std_ratio * mean.std()
+
+
+def fit_plane(points: np.ndarray, *, threshold: float, rng: np.random.Generator,
+              iterations: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    """The plane through most points: RANSAC on point triples, then least squares on its inliers.
+
+    Args:
+        points: (N, 3), N >= 3.
+        threshold: largest distance of an inlier to the plane.
+        rng: draws the triples.
+        iterations: triples tried.
+
+    Returns:
+        ``plane`` (4,) as ``(n, d)`` with unit ``n``, and ``inliers`` (N,) bool.
+    """
+    best, best_count = None, -1
+    for _ in range(iterations):
+        a, b, c = points[rng.choice(len(points), 3, replace=False)]
+        normal = np.cross(b - a, c - a)
+        length = np.linalg.norm(normal)
+        if length < 1e-12:
+            continue
+        normal /= length
+        count = int((np.abs(points @ normal - a @ normal) <= threshold).sum())
+        if count > best_count:
+            best, best_count = (normal, -a @ normal), count
+    if best is None:
+        return np.zeros(4), np.zeros(len(points), dtype=bool)
+    inliers = np.abs(points @ best[0] + best[1]) <= threshold
+    centroid = points[inliers].mean(axis=0)
+    normal = np.linalg.svd(points[inliers] - centroid, full_matrices=False)[2][-1]
+    plane = np.append(normal, -centroid @ normal)
+    return plane, np.abs(points @ normal + plane[3]) <= threshold
+
+
+def support_plane(points: np.ndarray, *, rng: np.random.Generator, threshold: float, min_share: float = 0.15,
+                  min_spread: float = 1.2, one_side: float = 0.95,
+                  candidates: int = 3) -> tuple[np.ndarray | None, np.ndarray]:
+    """The plane an object stands on, if the cloud shows one.
+
+    A flat face of the object (a can's lid, a chair's seat) is a plane too,
+    so a plane is taken for a support only when all of this holds: it has at
+    least ``min_share`` of the points; the rest lie on one side of it (at
+    least ``one_side`` of them); within the plane its points spread at least
+    ``min_spread`` times as far as the rest's shadow on it (RMS radii); and
+    they surround the object's foot (the rest's lowest tenth) in at least six
+    of eight directions, as a table reaching past the object does, where an
+    object's face meets the rest of the object at its rim. The ``candidates``
+    largest planes are tried in turn, each fitted to the points the earlier ones left.
+
+    Args:
+        points: (N, 3).
+        rng: draws the RANSAC triples.
+        threshold: inlier distance.
+
+    Returns:
+        ``plane`` (4,) with its normal towards the object, or None; ``on_plane`` (N,) bool.
+    """
+    none = np.zeros(len(points), dtype=bool)
+    left = np.ones(len(points), dtype=bool)
+    for _ in range(candidates):
+        if left.sum() < max(20, min_share * len(points)):
+            break
+        plane, _ = fit_plane(points[left], threshold=threshold, rng=rng)
+        inliers = np.abs(points @ plane[:3] + plane[3]) <= threshold
+        left &= ~inliers
+        if _is_support(points, plane, inliers, min_share=min_share, min_spread=min_spread, one_side=one_side):
+            if np.median(points[~inliers] @ plane[:3] + plane[3]) < 0:
+                plane = -plane
+            # Points just above the fitted band are still the table's (noise, a thick top).
+            return plane, (points @ plane[:3] + plane[3]) <= 2 * threshold
+    return None, none
+
+
+def _is_support(points: np.ndarray, plane: np.ndarray, inliers: np.ndarray, *, min_share: float,
+                min_spread: float, one_side: float) -> bool:
+    rest = points[~inliers]
+    if inliers.mean() < min_share or len(rest) < max(10, 0.05 * len(points)):
+        return False
+    side = rest @ plane[:3] + plane[3]
+    if max((side > 0).mean(), (side < 0).mean()) < one_side:
+        return False
+
+    def flat(x: np.ndarray) -> np.ndarray:
+        return x - np.outer(x @ plane[:3] + plane[3], plane[:3])
+
+    def in_plane_radius(x: np.ndarray) -> float:
+        return float(np.sqrt(((flat(x) - flat(x).mean(axis=0)) ** 2).sum(axis=1).mean()))
+
+    if in_plane_radius(points[inliers]) < min_spread * in_plane_radius(rest):
+        return False
+    height = np.abs(side)
+    foot = flat(rest[height <= np.quantile(height, 0.1)])
+    centre = foot.mean(axis=0)
+    reach = np.sqrt(((foot - centre) ** 2).sum(axis=1).mean())
+    around = flat(points[inliers]) - centre
+    far = np.linalg.norm(around, axis=1) > reach
+    u = np.cross(plane[:3], [1.0, 0.0, 0.0] if abs(plane[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    angle = np.arctan2(around[far] @ np.cross(plane[:3], u), around[far] @ u)
+    sectors = np.unique(np.floor((angle + np.pi) / (np.pi / 4)).astype(int) % 8)
+    return len(sectors) >= 6
+
+
+def object_cluster(points: np.ndarray, *, radius: float, min_share: float = 0.02) -> np.ndarray:
+    """The object's points: the largest group of points linked by steps of at most ``radius``, and
+    every other group holding at least ``min_share`` of the points (a handle seen apart from the body).
+
+    Args:
+        points: (N, 3).
+
+    Returns:
+        (N,) bool.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(points),) * 2)
+    _, labels = connected_components(graph, directed=False)
+    sizes = np.bincount(labels)
+    keep = (sizes == sizes.max()) | (sizes >= min_share * len(points))
+    return keep[labels]
+
+
+def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096) -> Cleaned:
+    """The object's points of a scan: stray points, a support plane and loose clusters removed.
+
+    Distances are set by the cloud's own median point spacing, so units,
+    density and size do not matter.
+
+    Args:
+        points: (N, 3) a view of one object, possibly with outliers and a table.
+        seed: seed of the subsample and of RANSAC.
+        max_points: the steps run on a random subsample of at most this many points.
+
+    Returns:
+        a :class:`Cleaned`. Where the cleaning would leave less than 5 % of the
+        points, the input is kept whole instead (``kept`` all true).
+    """
+    from scipy.spatial import cKDTree
+
+    points = np.asarray(points, dtype=np.float64)
+    rng = np.random.default_rng(seed)
+    sample = points if len(points) <= max_points else points[np.sort(rng.choice(len(points), max_points, replace=False))]
+    everything = Cleaned(sample, np.ones(len(points), dtype=bool), None)
+    mask = statistical_inliers(sample)
+    spacing = float(np.median(cKDTree(sample[mask]).query(sample[mask], k=2)[0][:, 1]))
+    if not spacing > 0:
+        return everything
+    plane, on_plane = support_plane(sample[mask], rng=rng, threshold=1.5 * spacing)
+    if plane is not None:
+        mask[np.flatnonzero(mask)[on_plane]] = False
+    if mask.sum() < 3:
+        return everything
+    mask[np.flatnonzero(mask)[~object_cluster(sample[mask], radius=3 * spacing)]] = False
+    if mask.sum() < max(3, 0.05 * len(sample)):
+        return everything
+    kept_points = sample[mask]
+    if len(sample) == len(points):
+        kept = mask
+    else:
+        # An input point belongs to the object when a kept sample point is within reach of it
+        # and nearer than any dropped one.
+        distance, index = cKDTree(sample).query(points, k=1)
+        kept = mask[index] & (distance <= 3 * spacing)
+    return Cleaned(kept_points, kept, plane)

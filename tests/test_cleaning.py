@@ -1,0 +1,114 @@
+"""Robust inputs: each cleaning step against a naive reference, and completions of dirty scans."""
+
+import numpy as np
+import pytest
+
+from conftest import REPO
+from scarp.data.corrupt import with_outliers, with_table
+from scarp.geometry.cleaning import clean_cloud, fit_plane, object_cluster, statistical_inliers
+from scarp.io import read_points
+from scarp.metrics import chamfer_distance
+
+EXAMPLE = REPO / "examples" / "mug_partial.ply"
+
+
+@pytest.fixture(scope="module")
+def view():
+    return read_points(EXAMPLE).points.astype(np.float64)
+
+
+def test_statistical_inliers_match_open3d(view, rng):
+    from scarp.open3d_import import import_open3d
+
+    o3d = import_open3d()
+    cloud = with_outliers(view, 0.05, rng)
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cloud))
+    _, index = pcd.remove_statistical_outlier(nb_neighbors=20, std_ratio=2.0)
+    expected = np.zeros(len(cloud), dtype=bool)
+    expected[index] = True
+    # Open3D counts the point itself among its neighbours' distances only in some versions: allow a few.
+    assert (statistical_inliers(cloud) != expected).sum() <= 0.01 * len(cloud)
+
+
+def test_fit_plane_finds_the_plane_under_noise(rng):
+    normal = rng.normal(size=3)
+    normal /= np.linalg.norm(normal)
+    a = np.cross(normal, [1.0, 0, 0])
+    a /= np.linalg.norm(a)
+    b = np.cross(normal, a)
+    uv = rng.uniform(-1, 1, size=(600, 2))
+    plane_points = uv[:, :1] * a + uv[:, 1:] * b + 0.3 * normal + 1e-3 * rng.normal(size=(600, 1)) * normal
+    clutter = rng.uniform(-1, 1, size=(300, 3))
+    points = np.vstack([plane_points, clutter])
+    plane, inliers = fit_plane(points, threshold=5e-3, rng=rng)
+    assert abs(plane[:3] @ normal) > np.cos(np.radians(0.5))
+    assert abs(abs(plane[3]) - 0.3) < 2e-3
+    assert inliers[:600].mean() > 0.97 and inliers[600:].mean() < 0.05
+
+
+def _naive_components(points, radius):
+    labels = np.arange(len(points))
+
+    def root(i):
+        while labels[i] != i:
+            i = labels[i]
+        return i
+
+    for i in range(len(points)):
+        for j in range(i + 1, len(points)):
+            if np.linalg.norm(points[i] - points[j]) <= radius:
+                labels[root(i)] = root(j)
+    return np.array([root(i) for i in range(len(points))])
+
+
+def test_object_cluster_against_union_find(rng):
+    blobs = [rng.normal(size=(n, 3)) * 0.05 + centre for n, centre in ((200, 0.0), (30, 2.0), (2, -2.0))]
+    points = np.vstack(blobs)
+    roots = _naive_components(points, 0.1)
+    sizes = {r: (roots == r).sum() for r in set(roots)}
+    expected = np.array([sizes[r] == max(sizes.values()) or sizes[r] >= 0.05 * len(points) for r in roots])
+    np.testing.assert_array_equal(object_cluster(points, radius=0.1, min_share=0.05), expected)
+
+
+def test_clean_cloud_drops_outliers_and_keeps_the_object(view, rng):
+    cloud = with_outliers(view, 0.05, rng)
+    cleaned = clean_cloud(cloud)
+    assert cleaned.kept[: len(view)].mean() > 0.9
+    assert cleaned.kept[len(view):].mean() < 0.2
+    assert cleaned.plane is None
+
+
+def test_clean_cloud_removes_a_table(view, rng):
+    for _ in range(3):
+        cloud, plane = with_table(view, rng)
+        cleaned = clean_cloud(cloud)
+        assert cleaned.plane is not None
+        assert cleaned.plane[:3] @ plane[:3] > np.cos(np.radians(3))
+        assert cleaned.kept[: len(view)].mean() > 0.85 and cleaned.kept[len(view):].mean() < 0.05
+
+
+def test_clean_cloud_leaves_a_clean_view_nearly_whole(view):
+    cleaned = clean_cloud(view)
+    assert cleaned.plane is None and cleaned.kept.mean() > 0.9
+
+
+def test_dense_views_are_cleaned_on_a_subsample(view, rng):
+    dense = np.repeat(view, 20, axis=0) + 1e-4 * rng.normal(size=(20 * len(view), 3))
+    cleaned = clean_cloud(dense, max_points=4096)
+    assert len(cleaned.points) <= 4096 and len(cleaned.kept) == len(dense) and cleaned.kept.mean() > 0.9
+
+
+@pytest.mark.parametrize("dirt", ["outliers", "table"])
+def test_dirty_scans_complete_nearly_as_clean_ones(view, dirt):
+    pytest.importorskip("torch")
+    from scarp import Completer
+
+    rng = np.random.default_rng(7)
+    dirty = with_outliers(view, 0.05, rng) if dirt == "outliers" else with_table(view, rng)[0]
+    completer = Completer.from_pretrained("mug")
+    clean = completer.complete(view).points
+    cleaned = completer.complete(dirty).points
+    raw = Completer.from_pretrained("mug", clean=False).complete(dirty).points
+    truth = read_points(REPO / "examples" / "mug_full.ply").points
+    assert chamfer_distance(cleaned, truth) < 1.5 * chamfer_distance(clean, truth)
+    assert chamfer_distance(cleaned, clean) < 0.5 * chamfer_distance(raw, clean)
