@@ -1,6 +1,9 @@
 """SCARP network cost: parameters, inference time at batch 1 (the network alone, and
 ``Completer.complete`` of the README's example with the shipped mug weights, with and
-without the ICP refinement) and training-step time at batch 16.
+without the ICP refinement) and training-step time at batch 16, against the step of
+the configuration before the speed-up, measured in the same run: fully connected
+tensor products in the pose branch, the loss's neighbour search by a dense cdist
+and argmin, and no posed-output loss.
 
 Run on demand, not in CI, on an idle machine:
 
@@ -13,8 +16,11 @@ import argparse
 import time
 from pathlib import Path
 
+import dataclasses
+
 import torch
 
+import scarp.train.losses as losses_module
 from scarp import Completer
 from scarp.io import read_points
 from scarp.model import Scarp, ScarpConfig, count_parameters
@@ -54,19 +60,43 @@ def main() -> None:
         median = sorted(times)[len(times) // 2]
         print(f"Completer.complete, README example ({len(cloud):,} points), refine={refine}: "
               f"median {1e3 * median:.1f} ms ({median / network:.2f}x the network alone)")
-    model.train()
+    now = _step_time(config, posed_weight=1.0, repeat=max(5, args.repeat // 2))
+    search = losses_module._nearest_indices
+    losses_module._nearest_indices = _dense_search
+    try:
+        before = _step_time(dataclasses.replace(config, product="full"), posed_weight=0.0,
+                            repeat=max(5, args.repeat // 2))
+    finally:
+        losses_module._nearest_indices = search
+    print(f"training step, batch 16: median {now:.3f} s; the configuration before: {before:.3f} s "
+          f"({before / now:.2f}x)")
+
+
+def _dense_search(x: torch.Tensor, y: torch.Tensor):
+    """The loss's neighbour search before the KD-tree: dense distances, then argmin both ways."""
+    d = torch.cdist(x, y)
+    return d.argmin(dim=2), d.argmin(dim=1)
+
+
+def _step_time(config: ScarpConfig, *, posed_weight: float, repeat: int) -> float:
+    """Median seconds of a training step at batch 16 on random targets (after two warm-up steps)."""
+    torch.manual_seed(0)
+    model = Scarp(config).train()
     optimiser = torch.optim.Adam(model.parameters())
-    batch = dict(full=torch.rand(16, model.output_points, 3) - 0.5, rotation=torch.eye(3).expand(16, 3, 3),
+    full = torch.rand(16, model.output_points, 3) - 0.5
+    batch = dict(full=full, full_observed=full, rotation=torch.eye(3).expand(16, 3, 3),
                  translation=torch.zeros(16, 3), scale=torch.ones(16))
     times = []
-    for _ in range(max(3, args.repeat // 4)):
+    for _ in range(repeat + 2):
         start = time.perf_counter()
-        losses = scarp_losses(model(torch.randn(16, config.input_points, 3)), batch, symmetric=False)
+        losses = scarp_losses(model(torch.randn(16, config.input_points, 3)), batch, symmetric=False,
+                              posed_weight=posed_weight)
         optimiser.zero_grad()
         losses["total"].backward()
         optimiser.step()
         times.append(time.perf_counter() - start)
-    print(f"training step, batch 16: median {sorted(times)[len(times) // 2]:.2f} s")
+    times = sorted(times[2:])
+    return times[len(times) // 2]
 
 
 if __name__ == "__main__":

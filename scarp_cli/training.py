@@ -34,6 +34,7 @@ def train_command(
     seed: Annotated[int, typer.Option("--seed", help="Seed of initialisation and batch order.")] = 0,
     baseline: Annotated[Optional[str], typer.Option("--baseline", help="Train a baseline instead: naive (no pose branch) or multistage (PCA frame).")] = None,
     rotation_head: Annotated[str, typer.Option("--rotation-head", help="SCARP's rotation head, new runs only: axis (l=2 axis line and Gram-Schmidt) or svd (the paper's SVD of three vectors).")] = "axis",
+    posed_weight: Annotated[float, typer.Option("--posed-weight", help="SCARP: weight of the end-to-end loss on the output in the observed pose (0: the paper's losses alone).")] = 1.0,
 ) -> None:
     """Train SCARP (or a baseline) on a dataset: checkpoints every 2 minutes, resumable, one JSON line per logged step."""
     if device not in ("cpu", "cuda"):
@@ -45,13 +46,13 @@ def train_command(
 
     config = ScarpConfig(rotation_head=rotation_head)
     options = TrainOptions(batch=batch, lr=lr, max_minutes=max_minutes, max_steps=max_steps, seed=seed,
-                           device=device)
+                           device=device, posed_weight=posed_weight)
     columns = (TextColumn("step {task.completed}"), BarColumn(), TimeElapsedColumn(), TextColumn("{task.description}"))
     with Progress(*columns, console=stderr_console()) as progress:
         task = progress.add_task("", total=max_steps or None)
 
         def report(step: int, row: dict) -> None:
-            text = " ".join(f"{k} {row[k]:.4g}" for k in ("total", "shape", "rotation", "axes", "translation")
+            text = " ".join(f"{k} {row[k]:.4g}" for k in ("total", "shape", "posed", "rotation", "axes", "translation")
                             if k in row)
             progress.update(task, completed=step, description=text)
 
@@ -72,6 +73,9 @@ def eval_command(
     naive: Annotated[Optional[str], typer.Option("--naive", help="Run folder of baseline (b), `scarp train --baseline naive`.")] = None,
     multistage: Annotated[Optional[str], typer.Option("--multistage", help="Run folder of baseline (c), `scarp train --baseline multistage`.")] = None,
     refine: Annotated[bool, typer.Option("--refine", help="Also score every learned method after the rigid ICP refinement of `scarp complete` (columns <method>+icp).")] = False,
+    flips: Annotated[bool, typer.Option("--flips/--no-flips", help="With --refine, also start SCARP's ICP from the other front, as `scarp complete` does.")] = True,
+    corrupt: Annotated[str, typer.Option("--corrupt", help="Add to each test view first: none, outliers (2 % more points, uniform in the view's box grown by 50 %) or table (a disc of 30 % more points under the object).")] = "none",
+    clean: Annotated[bool, typer.Option("--clean/--no-clean", help="Clean each view as `scarp complete` does before the learned methods see it.")] = True,
     json_out: JsonOpt = False,
 ) -> None:
     """Evaluate a trained model beside the baselines: (a) the partial input, (b) naive, (c) multi-stage.
@@ -81,10 +85,14 @@ def eval_command(
     """
     from scarp.train.evaluate import METRICS, evaluate
 
+    from scarp.data.records import read_meta
+
+    available = read_meta(data)["counts"].get(split, 0)
     with counting_progress("eval") as progress:
-        task = progress.add_task("eval", total=limit or None)
+        task = progress.add_task("eval", total=min(limit, available) if limit else available)
         summary = evaluate(model=model, data=data, split=split, limit=limit, naive=naive, multistage=multistage,
-                           refine=refine, progress=lambda k: progress.advance(task, k))
+                           refine=refine, flips=flips, corrupt=corrupt, clean=clean,
+                           progress=lambda k: progress.advance(task, k))
     if json_out:
         print(json.dumps(summary))
         return
@@ -94,14 +102,15 @@ def eval_command(
         for suffix in ("", "_median"):
             cells = [number(summary[m].get(key + suffix)) for m in methods]
             print("\t".join([key + (" (median)" if suffix else " (mean)"), *cells]))
-    say(f"{summary['samples']} {summary['category']} records of split {summary['split']}")
+    say(f"{summary['samples']} {summary['category']} records of split {summary['split']}, corrupt {corrupt}, "
+        f"{'cleaned' if clean else 'not cleaned'}")
 
 
 @app.command("export")
 @handle_errors
 def export_command(
     run: Annotated[str, typer.Argument(help="Run folder written by `scarp train`.")],
-    evaluation: Annotated[str, typer.Option("--eval", help="JSON file written by `scarp eval --json` for this run.")],
+    evaluation: Annotated[list[str], typer.Option("--eval", help="JSON files written by `scarp eval --json` for this run; the first gives the card's headline figures (repeat the option for more).")],
     out: Annotated[str, typer.Option("--out", help="Weights folder.")] = "weights",
 ) -> None:
     """Ship a trained run as <out>/<category>.safetensors with its JSON card (config, data, figures, sha256)."""
@@ -109,8 +118,10 @@ def export_command(
 
     from scarp.train.export import export_weights
 
-    try:
-        summary = json.loads(Path(evaluation).read_text())
-    except (OSError, ValueError) as error:
-        raise ScarpError(f"{evaluation}: cannot read the evaluation JSON ({error})") from None
-    say(f"wrote {export_weights(run=run, evaluation=summary, out=out)}")
+    summaries = []
+    for path in evaluation:
+        try:
+            summaries.append(json.loads(Path(path).read_text()))
+        except (OSError, ValueError) as error:
+            raise ScarpError(f"{path}: cannot read the evaluation JSON ({error})") from None
+    say(f"wrote {export_weights(run=run, evaluation=summaries[0], more=summaries[1:], out=out)}")

@@ -42,9 +42,11 @@ def _check_equivariance(model, rng):
 
 
 @HEADS
-def test_equivariance_at_initialisation(head):
+@pytest.mark.parametrize("product", ["channelwise", "full"])
+def test_equivariance_at_initialisation(head, product):
     torch.manual_seed(0)
-    _check_equivariance(Scarp(dataclasses.replace(SMALL, rotation_head=head)), np.random.default_rng(0))
+    _check_equivariance(Scarp(dataclasses.replace(SMALL, rotation_head=head, product=product)),
+                        np.random.default_rng(0))
 
 
 @HEADS
@@ -57,8 +59,10 @@ def test_equivariance_after_training_steps(head):
         rotation = torch.stack([_rotation(rng).float() for _ in range(4)])
         full = torch.from_numpy(rng.normal(size=(4, 64, 3)).astype(np.float32)) * 0.4
         observed = full @ rotation.transpose(1, 2)
-        batch = dict(full=full, rotation=rotation, translation=torch.zeros(4, 3), scale=torch.ones(4))
-        losses = scarp_losses(model(observed), batch, symmetric=False)
+        batch = dict(full=full, full_observed=observed, rotation=rotation, translation=torch.zeros(4, 3),
+                     scale=torch.ones(4))
+        losses = scarp_losses(model(observed), batch, symmetric=False, posed_weight=4.0)
+        assert "posed" in losses
         assert all(torch.isfinite(v) for v in losses.values())
         optimiser.zero_grad()
         losses["total"].backward()
@@ -112,6 +116,18 @@ def test_torch_losses_match_the_metrics():
     tx, ty = torch.from_numpy(x)[None], torch.from_numpy(y)[None]
     assert float(chamfer_l2(tx, ty)) == pytest.approx(chamfer_distance(x, y), rel=1e-9)
     assert float(density_aware_chamfer(tx, ty)) == pytest.approx(dcd_numpy(x, y), rel=1e-9)
+
+
+def test_kd_tree_search_matches_a_dense_search_and_the_shape_loss_its_parts():
+    from scarp.train.losses import _nearest_indices, shape_loss
+
+    rng = np.random.default_rng(6)
+    x, y = torch.from_numpy(rng.normal(size=(3, 300, 3))), torch.from_numpy(rng.normal(size=(3, 200, 3)))
+    ixy, iyx = _nearest_indices(x, y)
+    d = torch.cdist(x, y)
+    assert torch.equal(ixy, d.argmin(dim=2)) and torch.equal(iyx, d.argmin(dim=1))
+    expected = density_aware_chamfer(x, y) + chamfer_l2(x, y)
+    assert torch.allclose(shape_loss(x, y), expected, rtol=1e-12)
 
 
 def test_default_config_fits_the_budget():

@@ -31,11 +31,13 @@ class ScarpConfig:
         pointnet_width: PointNet++ channel multiplier.
         generator_features, generator_degrees: tree-GCN widths and branching.
         rotation_head: ``axis`` (l = 2 axis line, Gram-Schmidt) or ``svd`` (the paper's).
+        product: tensor product of the pose convolutions, ``channelwise`` or
+            ``full`` (that of models trained before it existed, whose configs lack the key).
     """
 
     input_points: int = 256
     pose_levels: tuple[int, ...] = (128, 32, 16)
-    pose_widths: tuple[int, int, int] = (16, 8, 4)
+    pose_widths: tuple[int, int, int] = (32, 16, 8)
     neighbours: int = 16
     code: int = 64
     shape_features: int = 128
@@ -43,16 +45,20 @@ class ScarpConfig:
     generator_features: tuple[int, ...] = (128, 128, 128, 128, 64, 64, 32, 3)
     generator_degrees: tuple[int, ...] = (2, 2, 2, 2, 2, 4, 8)
     rotation_head: str = "axis"
+    product: str = "channelwise"
 
     def __post_init__(self):
         if self.rotation_head not in ("axis", "svd"):
             raise ScarpError(f"rotation head must be 'axis' or 'svd', not {self.rotation_head!r}")
+        if self.product not in ("channelwise", "full"):
+            raise ScarpError(f"product must be 'channelwise' or 'full', not {self.product!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)
 
     @classmethod
     def from_dict(cls, data: dict) -> "ScarpConfig":
+        data = {"product": "full", **data}
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
 
 
@@ -76,7 +82,7 @@ class Scarp(nn.Module):
         super().__init__()
         self.config = config
         self.pose = PoseEncoder(config.pose_widths, config.pose_levels, config.neighbours, config.code,
-                                head=config.rotation_head)
+                                head=config.rotation_head, product=config.product)
         self.shape, self.fusion, self.generator = shape_parts(config, config.code)
 
     @property

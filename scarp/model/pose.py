@@ -29,24 +29,49 @@ from scarp.model.ops import farthest_point_sample, gather, knn, normalise
 class PointConvolution(nn.Module):
     """One equivariant convolution from source points to target points.
 
-    ``f_out(t) = Gate(mean_{s in kNN(t)} TP(f(s), Y(s - t); w(|s - t|)))``,
+    ``f_out(t) = Gate(L(mean_{s in kNN(t)} TP(f(s), Y(s - t); w(|s - t|))))``,
     with spherical harmonics Y up to ``lmax`` and radial weights w from an MLP
     of a smooth radial basis.
+
+    Two forms of the tensor product (``product``):
+
+    * ``full``: fully connected, every path weighted per edge, and no L. Per
+      edge it needs as many weights as paths (1,200 at the default widths).
+    * ``channelwise``: each input channel times each harmonic, weighted per
+      edge and channel (e3nn's ``uvu`` mode; NequIP's form), and L, an
+      equivariant linear map after the mean, mixes the channels. About 12x
+      fewer per-edge weights, and so a much cheaper backward pass.
     """
 
-    def __init__(self, irreps_in: str, irreps_out: str, lmax: int = 2, basis: int = 8):
+    def __init__(self, irreps_in: str, irreps_out: str, lmax: int = 2, basis: int = 8, product: str = "full"):
         super().__init__()
         e3nn = import_e3nn()
         o3, FullyConnectedNet, Gate = e3nn.o3, e3nn.nn.FullyConnectedNet, e3nn.nn.Gate
 
-        irreps_out = o3.Irreps(irreps_out)
+        irreps_in, irreps_out = o3.Irreps(irreps_in), o3.Irreps(irreps_out)
         scalars = o3.Irreps([(m, ir) for m, ir in irreps_out if ir.l == 0])
         gated = o3.Irreps([(m, ir) for m, ir in irreps_out if ir.l > 0])
         gates = o3.Irreps(f"{gated.num_irreps}x0e")
         self.gate = Gate(scalars, [torch.nn.functional.silu], gates, [torch.sigmoid], gated)
         self.irreps_sh = o3.Irreps.spherical_harmonics(lmax)
-        self.tp = o3.FullyConnectedTensorProduct(irreps_in, self.irreps_sh, self.gate.irreps_in,
-                                                 shared_weights=False)
+        if product == "full":
+            self.tp = o3.FullyConnectedTensorProduct(irreps_in, self.irreps_sh, self.gate.irreps_in,
+                                                     shared_weights=False)
+            self.mix = nn.Identity()
+        elif product == "channelwise":
+            wanted = {ir for _, ir in self.gate.irreps_in}
+            middle, instructions = [], []
+            for i, (mul, ir_in) in enumerate(irreps_in):
+                for j, (_, ir_sh) in enumerate(self.irreps_sh):
+                    for ir_out in ir_in * ir_sh:
+                        if ir_out in wanted:
+                            instructions.append((i, j, len(middle), "uvu", True))
+                            middle.append((mul, ir_out))
+            self.tp = o3.TensorProduct(irreps_in, self.irreps_sh, o3.Irreps(middle), instructions,
+                                       shared_weights=False, internal_weights=False)
+            self.mix = o3.Linear(self.tp.irreps_out, self.gate.irreps_in)
+        else:
+            raise ValueError(f"product must be full or channelwise, not {product!r}")
         self.radial = FullyConnectedNet([basis, 32, self.tp.weight_numel], torch.nn.functional.silu)
         self.basis = basis
         self.irreps_out = self.gate.irreps_out
@@ -74,7 +99,7 @@ class PointConvolution(nn.Module):
         sh = o3.spherical_harmonics(self.irreps_sh, unit, normalize=False, normalization="component")
         radial = soft_one_hot_linspace(length / reach, 0.0, 1.0, self.basis, basis="smooth_finite", cutoff=False)
         messages = self.tp(gather(features, neighbours), sh, self.radial(radial))
-        return self.gate(messages.mean(dim=2))
+        return self.gate(self.mix(messages.mean(dim=2)))
 
 
 class PoseEncoder(nn.Module):
@@ -87,10 +112,12 @@ class PoseEncoder(nn.Module):
         code: size of the invariant shape code.
         head: ``axis`` (l = 2 axis line and Gram-Schmidt) or ``svd`` (the paper's:
             three vectors projected onto SO(3)).
+        product: the convolutions' tensor product, ``full`` or ``channelwise``
+            (see :class:`PointConvolution`).
     """
 
     def __init__(self, widths=(16, 8, 4), levels=(256, 64, 16), k: int = 16, code: int = 64, lmax: int = 2,
-                 head: str = "axis"):
+                 head: str = "axis", product: str = "full"):
         super().__init__()
         o3 = import_e3nn().o3
 
@@ -100,7 +127,8 @@ class PoseEncoder(nn.Module):
         hidden = f"{s}x0e + {v}x1o + {t}x2e"
         self.levels, self.k = tuple(levels), k
         irreps = ["1x0e + 1x1o"] + [hidden] * len(levels)
-        self.convolutions = nn.ModuleList(PointConvolution(irreps[i], irreps[i + 1], lmax) for i in range(len(levels)))
+        self.convolutions = nn.ModuleList(PointConvolution(irreps[i], irreps[i + 1], lmax, product=product)
+                                          for i in range(len(levels)))
         self.hidden = o3.Irreps(self.convolutions[-1].irreps_out)
         # Four attention heads: up (l=2), sign and front vectors, translation; a fifth pools the invariant code.
         self.score = nn.Linear(self.hidden.count("0e"), 5)

@@ -16,7 +16,18 @@ Baselines have no canonical frame or pose, so only the posed metrics apply.
 
 With ``refine``, every learned method is also scored after the rigid ICP
 refinement that ``scarp complete`` applies (rows ``<method>+icp``), with the
-same cut-off for all.
+same cut-off for all. For SCARP in a category with a front, the refinement
+also starts from the other front (``flips``; a half turn about the predicted
+up axis) and keeps the start that explains the observed points better, as
+``scarp complete`` does.
+
+Every learned method sees its input as ``scarp complete`` prepares it
+(:func:`scarp.inference.completer.prepare_input`: cleaned unless ``clean``
+is off, brought to the training density, farthest-point sampled).
+``corrupt`` adds what real scans add first (:mod:`scarp.data.corrupt`):
+``outliers`` (2 % more points, uniform in the view's box grown by 50 %) or
+``table`` (a disc of 30 % more points under the object); (a) ``partial``
+is then the corrupted view itself.
 """
 
 from __future__ import annotations
@@ -29,6 +40,18 @@ import numpy as np
 from scarp.errors import ScarpError
 
 METRICS = ("cd_x1e3", "fscore", "emd_x1e2", "rotation_deg", "z_axis_deg", "translation", "scale")
+CORRUPTIONS = ("none", "outliers", "table")
+
+
+def corrupted(partial: np.ndarray, corrupt: str, rng: np.random.Generator) -> np.ndarray:
+    """A view (N, 3) with what ``corrupt`` names added (see the module docstring)."""
+    from scarp.data.corrupt import with_outliers, with_table
+
+    if corrupt == "outliers":
+        return with_outliers(partial, 0.02, rng)
+    if corrupt == "table":
+        return with_table(partial, rng)[0]
+    return partial
 
 
 def _angles(rotation_pred: np.ndarray, rotation_true: np.ndarray) -> tuple[float, float]:
@@ -39,7 +62,8 @@ def _angles(rotation_pred: np.ndarray, rotation_true: np.ndarray) -> tuple[float
 
 def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = "test", limit: int = 0,
              naive: str | os.PathLike | None = None, multistage: str | os.PathLike | None = None,
-             refine: bool = False, batch: int = 32, progress: Callable[[int], None] | None = None) -> dict:
+             refine: bool = False, flips: bool = True, corrupt: str = "none", clean: bool = True, batch: int = 32,
+             progress: Callable[[int], None] | None = None) -> dict:
     """Evaluate a SCARP run folder, the partial baseline and any baseline run folders on a dataset split.
 
     Returns:
@@ -48,11 +72,13 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
     import torch
 
     from scarp.data.records import load_split, read_meta
-    from scarp.metrics import chamfer_distance, earth_movers_distance, fscore
     from scarp.geometry import align_to_observed
+    from scarp.inference.completer import prepare_input
     from scarp.inference.weights import load_run
-    from scarp.train.loop import network_inputs
+    from scarp.metrics import chamfer_distance, earth_movers_distance, fscore
 
+    if corrupt not in CORRUPTIONS:
+        raise ScarpError(f"--corrupt must be one of {', '.join(CORRUPTIONS)}, not {corrupt!r}")
     meta = read_meta(data)
     records = load_split(data, split)
     count = len(records["scale"]) if not limit else min(limit, len(records["scale"]))
@@ -67,46 +93,55 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
         if saved["category"] != meta["category"]:
             raise ScarpError(f"{folder} was trained on {saved['category']}, but {data} holds {meta['category']}")
     network = networks["scarp"]
+    view_points = int(saved_view_points(model))
     symmetric = meta["symmetry"] == "continuous-z"
+    frame_free = meta["symmetry"] != "none" or not flips
     learned = list(networks)
     names = ["scarp", "partial", *learned[1:]] + ([f"{name}+icp" for name in learned] if refine else [])
     rows: dict[str, list[dict]] = {name: [] for name in names}
     rng = np.random.default_rng(0)
     for start in range(0, count, batch):
         index = np.arange(start, min(start + batch, count))
-        inputs = network_inputs(records["partial"][index], network.config.input_points)
+        views = [corrupted(records["partial"][k].astype(np.float64), corrupt, np.random.default_rng([7, k]))
+                 for k in index]
+        prepared = [prepare_input(view, size=network.config.input_points, view_points=view_points, clean=clean)
+                    for view in views]
+        inputs = torch.from_numpy(np.stack([p.local for p in prepared]))
         with torch.no_grad():
             out = {k: v.double().numpy() for k, v in network(inputs).items()}
             posed = {name: net(inputs)["output"].double().numpy() for name, net in networks.items() if name != "scarp"}
         posed["scarp"] = out["output"]
         for j, k in enumerate(index):
             s = records["scale"][k]
+            centre, extent = prepared[j].centre, prepared[j].extent
             truth = records["full_observed"][k].astype(np.float64) / s
             canonical_truth = records["full"][k][rng.permutation(records["full"].shape[1])[: out["canonical"].shape[1]]]
             pose = dict(emd_x1e2=1e2 * earth_movers_distance(out["canonical"][j], canonical_truth).value,
-                        scale=float(abs(out["scale"][j] - s) / s))
-            observed = inputs[j].double().numpy()
+                        scale=float(abs(out["scale"][j] * extent - s) / s))
+            observed = prepared[j].local.astype(np.float64)
             for name in learned:
                 variants = [("", np.eye(3), np.zeros(3))]
                 if refine:
-                    motion = align_to_observed(posed[name][j], observed)
+                    flip = (out["rotation"][j][:, 2], out["translation"][j]) if name == "scarp" and not frame_free else None
+                    motion = align_to_observed(posed[name][j], observed, flip=flip)
                     variants.append(("+icp", *motion))
                 for suffix, fix, shift in variants:
-                    points = (posed[name][j] @ fix.T + shift) / s
+                    points = ((posed[name][j] @ fix.T + shift) * extent + centre) / s
                     row = dict(cd_x1e3=1e3 * chamfer_distance(points, truth),
                                fscore=fscore(points, truth, threshold=0.01))
                     if name == "scarp":
                         z, geodesic = _angles(fix @ out["rotation"][j], records["rotation"][k])
-                        translation = out["translation"][j] @ fix.T + shift
+                        translation = (out["translation"][j] @ fix.T + shift) * extent + centre
                         row.update(pose, rotation_deg=z if symmetric else geodesic, z_axis_deg=z,
                                    translation=float(np.linalg.norm(translation - records["translation"][k]) / s))
                     rows[name + suffix].append(row)
-            partial = records["partial"][k].astype(np.float64) / s
+            partial = views[j] / s
             rows["partial"].append(dict(cd_x1e3=1e3 * chamfer_distance(partial, truth),
                                         fscore=fscore(partial, truth, threshold=0.01)))
         if progress:
             progress(len(index))
-    summary: dict = {"samples": count, "split": split, "category": meta["category"]}
+    summary: dict = {"samples": count, "split": split, "category": meta["category"], "data": str(data),
+                     "corrupt": corrupt, "clean": clean, "refine": refine, "flips": flips}
     for method, method_rows in rows.items():
         summary[method] = {}
         for key in METRICS:
@@ -115,3 +150,14 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
                 summary[method][key] = float(np.mean(values))
                 summary[method][key + "_median"] = float(np.median(values))
     return summary
+
+
+def saved_view_points(run: str | os.PathLike) -> int:
+    """Points of the training views of a run (its data recipe), 1,024 where it does not say."""
+    import json
+    from pathlib import Path
+
+    from scarp.inference.completer import TRAINING_VIEW_POINTS
+
+    saved = json.loads((Path(run) / "config.json").read_text())
+    return int(saved.get("data_recipe", {}).get("view", {}).get("n_partial", TRAINING_VIEW_POINTS))

@@ -18,13 +18,16 @@ from scarp.inference.weights import sha256_of
 from scarp.io.atomic import atomic_write
 
 
-def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.PathLike = "weights") -> Path:
+def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.PathLike = "weights",
+                   more: list[dict] = ()) -> Path:
     """Copy a run's weights to ``out/<category>.safetensors`` and write ``out/<category>.json``.
 
     Args:
         run: run folder of ``scarp train`` (config.json, model.safetensors, log.jsonl).
-        evaluation: the summary of ``scarp eval --json`` for this run.
+        evaluation: the summary of ``scarp eval --json`` for this run: the card's headline figures.
         out: the weights folder.
+        more: further summaries of ``scarp eval --json`` (other data, corrupted views), kept in the
+            card's ``evaluations`` after the headline one.
 
     Returns:
         The path of the card.
@@ -35,8 +38,9 @@ def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.Pa
         raise ScarpError(f"{run}: needs model.safetensors and config.json, as `scarp train` writes them")
     saved = json.loads((folder / "config.json").read_text())
     category = saved["category"]
-    if evaluation.get("category") != category:
-        raise ScarpError(f"the evaluation is of {evaluation.get('category')!r}, but the run is {category!r}")
+    for summary in (evaluation, *more):
+        if summary.get("category") != category:
+            raise ScarpError(f"an evaluation is of {summary.get('category')!r}, but the run is {category!r}")
     rows = [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines() if line.strip()]
     target = Path(out)
     target.mkdir(parents=True, exist_ok=True)
@@ -53,7 +57,7 @@ def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.Pa
         symmetry=saved["symmetry"], data=dict(recipe=saved["data_recipe"]),
         training=dict(options=saved["options"], steps=rows[-1]["step"],
                       minutes=max(row.get("minutes", 0.0) for row in rows)),
-        evaluation=evaluation,
+        evaluation=evaluation, evaluations=[evaluation, *more],
     )
     path = target / f"{category}.json"
     atomic_write(path, lambda stream: stream.write(json.dumps(card, indent=2).encode()))

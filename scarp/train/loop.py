@@ -33,6 +33,7 @@ class TrainOptions:
         val_samples: validation samples used at each validation.
         seed: seed of initialisation and batch order.
         device: ``cpu`` or ``cuda``.
+        posed_weight: weight of SCARP's end-to-end loss on its output in the observed pose.
     """
 
     batch: int = 16
@@ -45,17 +46,45 @@ class TrainOptions:
     val_samples: int = 128
     seed: int = 0
     device: str = "cpu"
+    posed_weight: float = 1.0
 
 
-def network_inputs(partial: np.ndarray, count: int, chunk: int = 512):
-    """Farthest-point samples (S, count, 3) of the partial views (S, P, 3), as the network sees them."""
-    import torch
+def _prepared_view(args) -> np.ndarray:
+    from scarp.inference.completer import prepare_input
 
-    from scarp.model.ops import farthest_point_sample, gather
+    view, count, view_points = args
+    prepared = prepare_input(view, size=count, view_points=view_points)
+    return (prepared.local.astype(np.float64) * prepared.extent + prepared.centre).astype(np.float32)
 
-    points = torch.from_numpy(np.ascontiguousarray(partial, dtype=np.float32))
-    parts = [gather(block, farthest_point_sample(block, count)) for block in points.split(chunk)]
-    return torch.cat(parts)
+
+def network_inputs(partial: np.ndarray, count: int, *, workers: int = 1) -> np.ndarray:
+    """The views (S, P, 3) as ``scarp complete`` prepares them for the network (cleaned, at
+    the views' density, farthest-point sampled), in their own frame and units: (S, count, 3)."""
+    jobs = [(view, count, partial.shape[1]) for view in partial.astype(np.float64)]
+    if workers > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(workers) as pool:
+            return np.stack(list(pool.map(_prepared_view, jobs, chunksize=64)))
+    return np.stack([_prepared_view(job) for job in jobs])
+
+
+def cached_network_inputs(folder: str | os.PathLike, split: str, count: int, *, workers: int = 1) -> np.ndarray:
+    """:func:`network_inputs` of a split, cached beside its shards as ``inputs-<count>.npy``.
+
+    Cleaning every view takes minutes for a large split, and each run on the
+    same records needs the same inputs; the first run fills the cache with
+    every core.
+    """
+    from scarp.data.records import load_split
+    from scarp.io.atomic import atomic_write
+
+    path = Path(folder) / split / f"inputs-{count}.npy"
+    if path.is_file():
+        return np.load(path)
+    inputs = network_inputs(load_split(folder, split)["partial"], count, workers=workers)
+    atomic_write(path, lambda stream: np.save(stream, inputs))
+    return inputs
 
 
 class _Split:
@@ -66,7 +95,8 @@ class _Split:
 
         data = load_split(folder, split)
         self.size = len(data["scale"])
-        self.inputs = network_inputs(data["partial"], input_points).to(device)
+        inputs = cached_network_inputs(folder, split, input_points, workers=len(os.sched_getaffinity(0)))
+        self.inputs = torch.from_numpy(inputs).to(device)
         self.full = torch.from_numpy(data["full"]).to(device)
         self.full_observed = torch.from_numpy(data["full_observed"]).to(device)
         self.rotation = torch.from_numpy(data["rotation"]).float().to(device)
@@ -116,6 +146,8 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         raise ScarpError("--device cuda: no CUDA device is available to torch here")
     if options.batch < 1 or options.lr <= 0 or options.max_minutes <= 0:
         raise ScarpError("--batch, --lr and --max-minutes must be positive")
+    if options.posed_weight < 0:
+        raise ScarpError(f"--posed-weight must be >= 0, not {options.posed_weight}")
     run = Path(out)
     checkpoint_path = run / "checkpoint.pt"
     if resume:
@@ -124,7 +156,8 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         saved = json.loads((run / "config.json").read_text())
         config = ScarpConfig.from_dict(saved["model"])
         kind = saved["kind"]
-        options = TrainOptions(**{**saved["options"], "max_minutes": options.max_minutes,
+        # Runs from before the posed loss existed resume without it.
+        options = TrainOptions(**{"posed_weight": 0.0, **saved["options"], "max_minutes": options.max_minutes,
                                   "max_steps": options.max_steps, "device": options.device})
     else:
         if run.exists() and any(run.iterdir()):
@@ -171,7 +204,10 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
             # As many targets as outputs: the loss's neighbour search is the costliest part of a step.
             batch = train_split.batch(index, targets=model.output_points, rng=rng)
             out = model(batch["points"])
-            losses = scarp_losses(out, batch, symmetric=symmetric) if kind == "scarp" else completion_losses(out, batch)
+            if kind == "scarp":
+                losses = scarp_losses(out, batch, symmetric=symmetric, posed_weight=options.posed_weight)
+            else:
+                losses = completion_losses(out, batch)
             optimiser.zero_grad()
             losses["total"].backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), 10.0)

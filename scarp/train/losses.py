@@ -6,9 +6,27 @@ true canonical shape, R (B, 3, 3) true rotation, R′ the predicted one.
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 
 from scarp.model.e3nn_import import import_e3nn
+
+
+def _nearest_indices(x: torch.Tensor, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Index (B, N) of the nearest y of each x and (B, M) of the nearest x of each y.
+
+    On the CPU one scipy KD-tree per cloud and direction: about 4x faster than
+    a dense cdist then argmin at 1,024 points, and O(N + M) memory.
+    """
+    if x.device.type != "cpu":
+        d = torch.cdist(x, y)
+        return d.min(dim=2).indices, d.min(dim=1).indices
+    from scipy.spatial import cKDTree
+
+    xs, ys = x.detach().numpy(), y.detach().numpy()
+    ixy = np.stack([cKDTree(b).query(a)[1] for a, b in zip(xs, ys)])
+    iyx = np.stack([cKDTree(a).query(b)[1] for a, b in zip(xs, ys)])
+    return torch.from_numpy(ixy), torch.from_numpy(iyx)
 
 
 def _nearest(x: torch.Tensor, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -16,10 +34,15 @@ def _nearest(x: torch.Tensor, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tens
 
     The search runs without autograd; the distances of the chosen pairs are then
     recomputed, so the backward pass costs O(N + M), not O(N·M).
+
+    Args:
+        x: (B, N, 3).
+        y: (B, M, 3).
+
+    Returns:
+        ``xy`` (B, N) and its indices into y, ``yx`` (B, M) and its indices into x.
     """
-    with torch.no_grad():
-        d = torch.cdist(x, y)
-        ixy, iyx = d.argmin(dim=2), d.argmin(dim=1)
+    ixy, iyx = _nearest_indices(x, y)
     xy = (x - torch.gather(y, 1, ixy[..., None].expand(-1, -1, 3))).square().sum(-1)
     yx = (y - torch.gather(x, 1, iyx[..., None].expand(-1, -1, 3))).square().sum(-1)
     return xy, ixy, yx, iyx
@@ -31,17 +54,41 @@ def chamfer_l2(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
     return xy.mean(dim=1) + yx.mean(dim=1)
 
 
-def density_aware_chamfer(x: torch.Tensor, y: torch.Tensor, alpha: float = 1000.0, n_lambda: float = 1.0) -> torch.Tensor:
-    """DCD per sample (B,), as :func:`scarp.metrics.density_aware_chamfer` defines it; counts are detached."""
-
-    def term(dist: torch.Tensor, index: torch.Tensor, n_query: int, n_target: int) -> torch.Tensor:
+def _dcd(xy, ixy, yx, iyx, alpha: float, n_lambda: float) -> torch.Tensor:
+    def term(dist: torch.Tensor, index: torch.Tensor, n_target: int) -> torch.Tensor:
         counts = torch.zeros(index.shape[0], n_target, dtype=dist.dtype, device=dist.device)
         counts.scatter_add_(1, index, torch.ones_like(dist))
         weight = torch.gather(counts, 1, index).detach() ** n_lambda
-        return (1 - torch.exp(-alpha * dist) * (n_query / n_target) / weight).mean(dim=1)
+        return (1 - torch.exp(-alpha * dist) * (dist.shape[1] / n_target) / weight).mean(dim=1)
 
+    return (term(xy, ixy, yx.shape[1]) + term(yx, iyx, xy.shape[1])) / 2
+
+
+def density_aware_chamfer(x: torch.Tensor, y: torch.Tensor, alpha: float = 1000.0, n_lambda: float = 1.0) -> torch.Tensor:
+    """DCD per sample (B,), as :func:`scarp.metrics.density_aware_chamfer` defines it; counts are detached."""
+    return _dcd(*_nearest(x, y), alpha, n_lambda)
+
+
+def shape_loss(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+    """DCD + CD-L2 (B,) of x (B, N, 3) against y (B, M, 3), from one neighbour search.
+
+    DCD with alpha = 1000 saturates at 1, gradient-free, until points are within
+    ~0.05 of the truth; CD-L2 beside it gives an untrained generator a gradient everywhere.
+    """
     xy, ixy, yx, iyx = _nearest(x, y)
-    return (term(xy, ixy, x.shape[1], y.shape[1]) + term(yx, iyx, y.shape[1], x.shape[1])) / 2
+    return _dcd(xy, ixy, yx, iyx, 1000.0, 1.0) + xy.mean(dim=1) + yx.mean(dim=1)
+
+
+def posed_shape_loss(out: dict[str, torch.Tensor], batch: dict[str, torch.Tensor]) -> torch.Tensor:
+    """:func:`shape_loss` of the output in the observed frame, centred on the input's centre and
+    divided by the true scale, so that it is invariant to the pose and units of the view.
+
+    Args:
+        out: ``output`` (B, M, 3) and ``centre`` (B, 3).
+        batch: ``full_observed`` (B, F, 3) and ``scale`` (B,).
+    """
+    centre, scale = out["centre"][:, None], batch["scale"][:, None, None]
+    return shape_loss((out["output"] - centre) / scale, (batch["full_observed"] - centre) / scale).mean()
 
 
 def up_axis_angle(rotation_pred: torch.Tensor, rotation_true: torch.Tensor) -> torch.Tensor:
@@ -56,7 +103,8 @@ def geodesic_angle(rotation_pred: torch.Tensor, rotation_true: torch.Tensor) -> 
     return torch.rad2deg(torch.arccos(((trace - 1) / 2).clamp(-1, 1)))
 
 
-def scarp_losses(out: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], *, symmetric: bool) -> dict[str, torch.Tensor]:
+def scarp_losses(out: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], *, symmetric: bool,
+                 posed_weight: float = 0.0) -> dict[str, torch.Tensor]:
     """Every loss term, each a scalar; ``total`` is their weighted sum.
 
     Args:
@@ -65,14 +113,15 @@ def scarp_losses(out: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], *
             ``translation`` (B, 3), ``scale`` (B,).
         symmetric: the category has continuous symmetry about z: the
             correspondence and front terms are dropped (γ = 0).
+        posed_weight: weight of :func:`posed_shape_loss`, the end-to-end term on
+            the output in the observed pose; it teaches the generator to make up
+            for the pose error (0 leaves it out).
     """
     o3 = import_e3nn().o3
 
     full, rotation = batch["full"], batch["rotation"]
     gamma = 0.0 if symmetric else 1.0
-    # DCD with alpha = 1000 saturates at 1, gradient-free, until points are within ~0.05 of the truth;
-    # CD-L2 beside it gives the untrained generator a gradient everywhere.
-    shape = density_aware_chamfer(out["canonical"], full).mean() + chamfer_l2(out["canonical"], full).mean()
+    shape = shape_loss(out["canonical"], full).mean()
     posed_truth = full @ rotation.transpose(1, 2)
     posed_pred = out["canonical"].detach() @ out["rotation"].transpose(1, 2)
     correspondence = (full @ out["rotation"].transpose(1, 2) - posed_truth).norm(dim=-1).mean()
@@ -103,15 +152,15 @@ def scarp_losses(out: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], *
     translation = (out["shift"] - shift_true).abs().sum(-1).mean()
     scale = (out["log_scale"] - torch.log(batch["scale"] / extent)).abs().mean()
     total = shape + rotation_loss + axes + translation + orthonormality + scale
-    return dict(total=total, shape=shape, rotation=rotation_loss, axes=axes, translation=translation,
-                orthonormality=orthonormality, scale=scale)
+    losses = dict(shape=shape, rotation=rotation_loss, axes=axes, translation=translation,
+                  orthonormality=orthonormality, scale=scale)
+    if posed_weight > 0:
+        losses["posed"] = posed_shape_loss(out, batch)
+        total = total + posed_weight * losses["posed"]
+    return dict(total=total, **losses)
 
 
 def completion_losses(out: dict[str, torch.Tensor], batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-    """Shape loss of a baseline that completes in the observed frame: DCD + CD-L2 against the
-    full shape in the observed pose, both centred on the input and divided by the true scale."""
-    centre, scale = out["centre"][:, None], batch["scale"][:, None, None]
-    pred = (out["output"] - centre) / scale
-    truth = (batch["full_observed"] - centre) / scale
-    shape = density_aware_chamfer(pred, truth).mean() + chamfer_l2(pred, truth).mean()
+    """Loss of a baseline that completes in the observed frame: :func:`posed_shape_loss` alone."""
+    shape = posed_shape_loss(out, batch)
     return dict(total=shape, shape=shape)
