@@ -8,6 +8,7 @@ from scarp_cli import inference  # noqa: F401, I001
 from scarp_cli import metrics  # noqa: F401
 from scarp_cli import data  # noqa: F401
 from scarp_cli import training  # noqa: F401
+from scarp_cli import grasp  # noqa: F401
 from scarp_cli.app import app
 
 __all__ = ["app"]
