@@ -34,7 +34,7 @@ def train_command(
     seed: Annotated[int, typer.Option("--seed", help="Seed of initialisation and batch order.")] = 0,
     baseline: Annotated[Optional[str], typer.Option("--baseline", help="Train a baseline instead: naive (no pose branch) or multistage (PCA frame).")] = None,
     rotation_head: Annotated[str, typer.Option("--rotation-head", help="SCARP's rotation head, new runs only: axis (l=2 axis line and Gram-Schmidt) or svd (the paper's SVD of three vectors).")] = "axis",
-    posed_weight: Annotated[float, typer.Option("--posed-weight", help="SCARP: weight of the end-to-end loss on the output in the observed pose (0: the paper's losses alone).")] = 1.0,
+    posed_weight: Annotated[float, typer.Option("--posed-weight", help="SCARP: weight of the end-to-end loss on the output in the observed pose (0: the paper's losses alone).")] = 4.0,
 ) -> None:
     """Train SCARP (or a baseline) on a dataset: checkpoints every 2 minutes, resumable, one JSON line per logged step."""
     if device not in ("cpu", "cuda"):

@@ -71,19 +71,17 @@ def fit_plane(points: np.ndarray, *, threshold: float, rng: np.random.Generator,
     Returns:
         ``plane`` (4,) as ``(n, d)`` with unit ``n``, and ``inliers`` (N,) bool.
     """
-    best, best_count = None, -1
-    for _ in range(iterations):
-        a, b, c = points[rng.choice(len(points), 3, replace=False)]
-        normal = np.cross(b - a, c - a)
-        length = np.linalg.norm(normal)
-        if length < 1e-12:
-            continue
-        normal /= length
-        count = int((np.abs(points @ normal - a @ normal) <= threshold).sum())
-        if count > best_count:
-            best, best_count = (normal, -a @ normal), count
-    if best is None:
+    triples = points[np.stack([rng.choice(len(points), 3, replace=False) for _ in range(iterations)])]
+    normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
+    length = np.linalg.norm(normals, axis=1)
+    usable = length > 1e-12
+    if not usable.any():
         return np.zeros(4), np.zeros(len(points), dtype=bool)
+    normals = normals[usable] / length[usable, None]
+    offsets = -np.einsum("ij,ij->i", triples[usable, 0], normals)
+    counts = (np.abs(points @ normals.T + offsets) <= threshold).sum(axis=0)
+    k = int(np.argmax(counts))
+    best = (normals[k], offsets[k])
     inliers = np.abs(points @ best[0] + best[1]) <= threshold
     centroid = points[inliers].mean(axis=0)
     normal = np.linalg.svd(points[inliers] - centroid, full_matrices=False)[2][-1]
@@ -92,7 +90,7 @@ def fit_plane(points: np.ndarray, *, threshold: float, rng: np.random.Generator,
 
 
 def support_plane(points: np.ndarray, *, rng: np.random.Generator, threshold: float, min_share: float = 0.15,
-                  min_spread: float = 1.2, one_side: float = 0.95,
+                  min_spread: float = 1.2, one_side: float = 0.95, min_beyond: float = 0.3,
                   candidates: int = 3) -> tuple[np.ndarray | None, np.ndarray]:
     """The plane an object stands on, if the cloud shows one.
 
@@ -100,10 +98,11 @@ def support_plane(points: np.ndarray, *, rng: np.random.Generator, threshold: fl
     so a plane is taken for a support only when all of this holds: it has at
     least ``min_share`` of the points; the rest lie on one side of it (at
     least ``one_side`` of them); within the plane its points spread at least
-    ``min_spread`` times as far as the rest's shadow on it (RMS radii); and
-    they surround the object's foot (the rest's lowest tenth) in at least six
-    of eight directions, as a table reaching past the object does, where an
-    object's face meets the rest of the object at its rim. The ``candidates``
+    ``min_spread`` times as far as the rest's shadow on it (RMS radii); at
+    least ``min_beyond`` of them lie beyond the object's foot (the shadow of
+    the rest's lowest tenth), and those surround it in at least six of eight
+    directions, as a table reaching past the object does, where an object's
+    face (a bowl's bottom, a chair's seat) ends where the rest begins. The ``candidates``
     largest planes are tried in turn, each fitted to the points the earlier ones left.
 
     Args:
@@ -122,7 +121,8 @@ def support_plane(points: np.ndarray, *, rng: np.random.Generator, threshold: fl
         plane, _ = fit_plane(points[left], threshold=threshold, rng=rng)
         inliers = np.abs(points @ plane[:3] + plane[3]) <= threshold
         left &= ~inliers
-        if _is_support(points, plane, inliers, min_share=min_share, min_spread=min_spread, one_side=one_side):
+        if _is_support(points, plane, inliers, min_share=min_share, min_spread=min_spread, one_side=one_side,
+                       min_beyond=min_beyond):
             if np.median(points[~inliers] @ plane[:3] + plane[3]) < 0:
                 plane = -plane
             # Points just above the fitted band are still the table's (noise, a thick top).
@@ -131,7 +131,7 @@ def support_plane(points: np.ndarray, *, rng: np.random.Generator, threshold: fl
 
 
 def _is_support(points: np.ndarray, plane: np.ndarray, inliers: np.ndarray, *, min_share: float,
-                min_spread: float, one_side: float) -> bool:
+                min_spread: float, one_side: float, min_beyond: float) -> bool:
     rest = points[~inliers]
     if inliers.mean() < min_share or len(rest) < max(10, 0.05 * len(points)):
         return False
@@ -150,14 +150,16 @@ def _is_support(points: np.ndarray, plane: np.ndarray, inliers: np.ndarray, *, m
     height = np.abs(side)
     foot = flat(rest[height <= np.quantile(height, 0.1)])
     centre = foot.mean(axis=0)
-    reach = np.sqrt(((foot - centre) ** 2).sum(axis=1).mean())
+    reach = np.quantile(np.linalg.norm(foot - centre, axis=1), 0.9)
     around = flat(points[inliers]) - centre
     far = np.linalg.norm(around, axis=1) > reach
+    if far.mean() < min_beyond:
+        return False
     u = np.cross(plane[:3], [1.0, 0.0, 0.0] if abs(plane[0]) < 0.9 else [0.0, 1.0, 0.0])
     u /= np.linalg.norm(u)
     angle = np.arctan2(around[far] @ np.cross(plane[:3], u), around[far] @ u)
-    sectors = np.unique(np.floor((angle + np.pi) / (np.pi / 4)).astype(int) % 8)
-    return len(sectors) >= 6
+    sectors = np.bincount(np.floor((angle + np.pi) / (np.pi / 4)).astype(int) % 8, minlength=8)
+    return int((sectors >= 0.02 * far.sum()).sum()) >= 6
 
 
 def object_cluster(points: np.ndarray, *, radius: float, min_share: float = 0.02) -> np.ndarray:

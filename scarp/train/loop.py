@@ -46,7 +46,7 @@ class TrainOptions:
     val_samples: int = 128
     seed: int = 0
     device: str = "cpu"
-    posed_weight: float = 1.0
+    posed_weight: float = 4.0
 
 
 def _prepared_view(args) -> np.ndarray:
