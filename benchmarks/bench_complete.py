@@ -1,8 +1,9 @@
-"""`scarp complete` throughput over a folder, and one file from a cold start, as whole processes.
+"""`scarp complete` throughput over a folder, and one file from a cold start, as whole processes;
+with ``--ray``, the same folder on a local Ray started by the command, in the same run.
 
 Needs installed weights (``scarp models``). Run on demand, not in CI:
 
-    python benchmarks/bench_complete.py [--files 1000] [--category mug]
+    python benchmarks/bench_complete.py [--files 1000] [--category mug] [--ray]
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--files", type=int, default=1000)
     parser.add_argument("--category", default="mug")
+    parser.add_argument("--ray", action="store_true", help="also time --ray local (needs scarp[ray])")
     parser.add_argument("--example", default=str(Path(__file__).parents[1] / "examples" / "mug_partial.ply"))
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
@@ -32,6 +34,13 @@ def main() -> None:
                        check=True, capture_output=True)
         seconds = time.perf_counter() - start
         print(f"folder of {args.files}: {seconds:.1f} s, {args.files / seconds:.1f} files/s (target 30)")
+        if args.ray:
+            start = time.perf_counter()
+            subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out_ray")), "--category",
+                            args.category, "--ray", "local"], check=True, capture_output=True)
+            on_ray = time.perf_counter() - start
+            print(f"the same on --ray local (Ray start-up included): {on_ray:.1f} s, "
+                  f"{args.files / on_ray:.1f} files/s ({seconds / on_ray:.2f}x the local path)")
         start = time.perf_counter()
         subprocess.run(["scarp", "complete", args.example, "-o", str(Path(folder, "one.ply")), "--category",
                         args.category], check=True, capture_output=True)

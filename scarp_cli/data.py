@@ -59,6 +59,7 @@ def data_synth_command(
     flying: FlyingOpt = 0.2,
     stray: StrayOpt = 0.03,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a non-empty --out.")] = False,
+    ray: Annotated[Optional[str], typer.Option("--ray", help="Generate the shards as Ray tasks: local, auto or ray://host:port (every node must see --out). Needs pip install 'scarp[ray]'.")] = None,
 ) -> None:
     """Generate procedural shapes of a category and ray-cast partial views of them in random poses.
 
@@ -73,7 +74,7 @@ def data_synth_command(
     recipe = Recipe(category=category, n=n, seed=seed, views_per_shape=views_per_shape, view=view).check()
     with counting_progress(f"synth {category}") as progress:
         task = progress.add_task("synth", total=n)
-        meta = synthesize(recipe=recipe, out=out, workers=_workers(workers), overwrite=overwrite,
+        meta = synthesize(recipe=recipe, out=out, workers=_workers(workers), overwrite=overwrite, ray=ray,
                           progress=lambda k: progress.advance(task, k))
     say(f"wrote {out}: " + ", ".join(f"{k} {v}" for k, v in meta["counts"].items()))
 

@@ -23,6 +23,7 @@ CategoryOpt = Annotated[str, typer.Option("--category", help="A category with in
 WeightsOpt = Annotated[Optional[str], typer.Option("--weights", help="Your own model: a weights card (.json), its .safetensors, or a `scarp train` run folder.")]
 GlobOpt = Annotated[str, typer.Option("--glob", help="Files to take from folder inputs (searched recursively).")]
 RefineOpt = Annotated[bool, typer.Option("--refine/--no-refine", help="Move the completion rigidly onto the observed points (ICP) and correct the pose with it.")]
+RayOpt = Annotated[Optional[str], typer.Option("--ray", help="Run on Ray: local (start one here), auto (the cluster this node belongs to) or ray://host:port. Needs pip install 'scarp[ray]'.")]
 CleanOpt = Annotated[bool, typer.Option("--clean/--no-clean", help="First remove stray points, a supporting table and loose clusters from each input.")]
 
 
@@ -57,6 +58,7 @@ def complete_command(
     workers: Annotated[int, typer.Option("--workers", help="Threads reading the input files.")] = 1,
     refine: RefineOpt = True,
     clean: CleanOpt = True,
+    ray: RayOpt = None,
 ) -> None:
     """Complete partial point clouds: the whole object, in the pose and units it was observed in.
 
@@ -75,7 +77,7 @@ def complete_command(
         summary = complete_files(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
                                  format=format, pose_json=pose_json, skip_existing=skip_existing,
                                  overwrite=overwrite, glob=glob, sample=sample, workers=workers,
-                                 refine=refine, clean=clean, progress=lambda k: progress.advance(task, k))
+                                 refine=refine, clean=clean, ray=ray, progress=lambda k: progress.advance(task, k))
     _finish_batch(summary, "completed")
 
 
@@ -91,13 +93,14 @@ def pose_command(
     sample: SampleOpt = None,
     refine: RefineOpt = True,
     clean: CleanOpt = True,
+    ray: RayOpt = None,
 ) -> None:
     """Print the pose of each object: rotation, quaternion (w, x, y, z), translation, scale, 4x4 matrix."""
     from scarp.inference.files import Summary, pose_files
 
     summary = Summary()
     for record in pose_files(inputs=inputs, category=category, weights=weights, glob=glob, format=format,
-                             sample=sample, refine=refine, clean=clean, summary=summary):
+                             sample=sample, refine=refine, clean=clean, ray=ray, summary=summary):
         if json_out:
             print(json.dumps(record), flush=True)
         else:

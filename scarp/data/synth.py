@@ -142,7 +142,19 @@ def _prepare(out: str | os.PathLike, overwrite: bool) -> Path:
     return folder
 
 
-def _run(tasks: list[tuple], work: Callable, workers: int, progress: Callable[[int], None] | None) -> None:
+def _run(tasks: list[tuple], work: Callable, workers: int, progress: Callable[[int], None] | None,
+         ray: str | None = None) -> None:
+    if ray:
+        from scarp.inference.ray_batch import start_ray
+
+        cluster = start_ray(ray)
+        remote = cluster.remote(work)
+        pending = [remote.options(max_retries=3).remote(task) for task in tasks]
+        while pending:
+            ready, pending = cluster.wait(pending, num_returns=1)
+            if progress:
+                progress(cluster.get(ready[0]))
+        return
     if workers <= 1:
         for task in tasks:
             done = work(task)
@@ -163,13 +175,15 @@ def _write_meta(folder: Path, meta: dict) -> None:
 
 
 def synthesize(*, recipe: Recipe, out: str | os.PathLike, workers: int = 1, overwrite: bool = False,
-               progress: Callable[[int], None] | None = None) -> dict:
+               ray: str | None = None, progress: Callable[[int], None] | None = None) -> dict:
     """Generate a dataset of procedural shapes and their partial views.
 
     Args:
         recipe: what to generate.
         out: dataset folder (created; must be empty unless ``overwrite``).
         workers: processes.
+        ray: generate the shards as Ray tasks instead (``local``, ``auto`` or
+            ``ray://host:port``); every node must see ``out``. The bytes are those of the local run.
         progress: called with the number of samples of each finished shard.
 
     Returns:
@@ -182,7 +196,7 @@ def synthesize(*, recipe: Recipe, out: str | os.PathLike, workers: int = 1, over
     items = plan(recipe)
     tasks = [(recipe, split, k // recipe.shard_size, split_items[k:k + recipe.shard_size], str(folder))
              for split, split_items in items.items() for k in range(0, len(split_items), recipe.shard_size)]
-    _run(tasks, _synth_shard, workers, progress)
+    _run(tasks, _synth_shard, workers, progress, ray)
     info = category(recipe.category)
     meta = dict(format="scarp-records/1", source="synth", scarp=__version__, category=recipe.category,
                 kind=info.kind, symmetry=info.symmetry, counts={s: len(v) for s, v in items.items()},

@@ -154,11 +154,13 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
                    weights: str | None = None, merge: bool = False, format: str | None = None,
                    pose_json: bool = False, skip_existing: bool = False, overwrite: bool = False, glob: str = "*",
                    sample: int | None = None, workers: int = 1, refine: bool = True, clean: bool = True,
-                   progress: Callable[[int], None] | None = None) -> Summary:
+                   ray: str | None = None, progress: Callable[[int], None] | None = None) -> Summary:
     """Complete every input and write one output each (see the module docstring).
 
     ``out`` None writes each result where :func:`default_output` says.
-    ``workers`` threads read the files of each batch in parallel.
+    ``workers`` threads read the files of each batch in parallel. ``ray``
+    (``local``, ``auto`` or ``ray://host:port``) runs the completions on Ray
+    instead (:mod:`scarp.inference.ray_batch`).
     """
     from scarp.io import format_of
 
@@ -176,6 +178,8 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
         format_of(out, format)
     if out is None and len(items) > 1 and any(item.source == "-" for item in items):
         raise ScarpError("stdin goes to stdout, which takes one input; give -o FOLDER for several")
+    if ray and (out == "-" or any(item.source == "-" for item in items)):
+        raise ScarpError("--ray reads and writes files on the cluster's nodes: stdin and stdout cannot take part")
 
     def target(item: Item) -> str:
         if out is None:
@@ -196,6 +200,13 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
             summary.failures.append((item.source, f"{path} exists; pass --overwrite or --skip-existing"))
             continue
         pending.append(item)
+    if ray:
+        from scarp.inference.ray_batch import complete_on_ray
+
+        complete_on_ray(address=ray, items=pending, target=target, summary=summary, progress=progress,
+                        category=category, weights=weights, refine=refine, clean=clean, format=format,
+                        sample=sample, merge=merge, pose_json=pose_json)
+        return summary
     pool = ThreadPoolExecutor(workers) if workers > 1 else None
     try:
         for batch in _batches(pending):
@@ -247,11 +258,21 @@ def _complete_batch(batch: list[Item], models: Sequence[Completer], pool, summar
 
 def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | None = None, glob: str = "*",
                format: str | None = None, sample: int | None = None, refine: bool = True, clean: bool = True,
-               summary: Summary | None = None, progress: Callable[[int], None] | None = None) -> Iterator[dict]:
-    """The pose record of every input that succeeds; failures go to ``summary``."""
+               ray: str | None = None, summary: Summary | None = None,
+               progress: Callable[[int], None] | None = None) -> Iterator[dict]:
+    """The pose record of every input that succeeds; failures go to ``summary``. ``ray`` as in
+    :func:`complete_files` (records then come in the order they finish)."""
     summary = summary if summary is not None else Summary()
     items = expand_inputs(inputs, glob=glob)
     models = completers(category=category, weights=weights, refine=refine, clean=clean)
+    if ray:
+        if any(item.source == "-" for item in items):
+            raise ScarpError("--ray reads files on the cluster's nodes: stdin cannot take part")
+        from scarp.inference.ray_batch import pose_on_ray
+
+        yield from pose_on_ray(address=ray, items=items, summary=summary, progress=progress, category=category,
+                               weights=weights, refine=refine, clean=clean, format=format, sample=sample)
+        return
     for batch in _batches(items):
         for item, cloud in _load_batch(batch, format, sample, summary):
             try:

@@ -1,0 +1,149 @@
+"""Completion and pose over many files on a Ray cluster (``--ray``), for archives that outgrow one machine.
+
+Ray Data carries the list of inputs in blocks to a pool of actors, one
+:class:`~scarp.inference.completer.Completer` set per actor, so each model
+loads once per actor, not once per file. Each actor reads its files, runs
+the same code as the local path (the same names, the mirrored tree, atomic
+writes) and returns what it wrote and what failed; a crashed actor is
+restarted by Ray and its block retried. Ray is an optional extra:
+``pip install 'scarp[ray]'``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable, Sequence
+
+from scarp.errors import ScarpError
+
+BLOCK = 32
+
+
+def import_ray():
+    """The ``ray`` package, or a ScarpError that says how to install it."""
+    try:
+        import ray
+        import ray.data  # noqa: F401
+    except ImportError:
+        raise ScarpError("--ray needs Ray: pip install 'scarp[ray]'") from None
+    return ray
+
+
+def start_ray(address: str):
+    """Join the cluster at ``address`` (``auto``, ``ray://host:port``), or start a local Ray for
+    ``local``; a Ray already started in this process is used as it is."""
+    import logging
+
+    ray = import_ray()
+    if not ray.is_initialized():
+        try:
+            ray.init(address=None if address == "local" else address, include_dashboard=False,
+                     log_to_driver=False, logging_level=logging.WARNING)
+        except (ConnectionError, RuntimeError, ValueError) as error:
+            raise ScarpError(f"--ray {address}: cannot start or join Ray ({str(error).splitlines()[0]})") from None
+    # scarp's own progress bar reports on stderr; Ray Data's would interleave with it.
+    context = ray.data.DataContext.get_current()
+    context.enable_progress_bars = context.print_on_execution_start = context.enable_auto_log_stats = False
+    logging.getLogger("ray.data").setLevel(logging.WARNING)
+    return ray
+
+
+def _workers(ray) -> int:
+    return max(1, int(ray.available_resources().get("CPU", 1)))
+
+
+class _CompleteActor:
+    """Holds the models; completes and writes the files of each block it is given."""
+
+    def __init__(self, *, category, weights, refine, clean, format, sample, merge, pose_json):
+        from scarp.inference.files import completers
+
+        self.models = completers(category=category, weights=weights, refine=refine, clean=clean)
+        self.options = dict(format=format, sample=sample, merge=merge, pose_json=pose_json)
+
+    def __call__(self, block: dict) -> dict:
+        import numpy as np
+
+        from scarp.inference.files import Item, Summary, _complete_batch
+
+        items = [Item(str(s), Path(str(r)), None if not f else str(f))
+                 for s, r, f in zip(block["source"], block["relative"], block["folder"])]
+        targets = dict(zip((str(s) for s in block["source"]), (str(t) for t in block["target"])))
+        summary = Summary()
+        _complete_batch(items, self.models, None, summary, target=lambda item: targets[item.source], **self.options)
+        failed = dict(summary.failures)
+        return {"source": np.array([i.source for i in items]),
+                "message": np.array([failed.get(i.source, "") for i in items])}
+
+
+class _PoseActor:
+    """Holds the models; returns the pose record of each file of a block, as JSON."""
+
+    def __init__(self, *, category, weights, refine, clean, format, sample):
+        from scarp.inference.files import completers
+
+        self.models = completers(category=category, weights=weights, refine=refine, clean=clean)
+        self.format, self.sample = format, sample
+
+    def __call__(self, block: dict) -> dict:
+        import json
+
+        import numpy as np
+
+        from scarp.inference.files import Item, _read, best_completions, pose_record
+
+        records, messages = [], []
+        for source in (str(s) for s in block["source"]):
+            try:
+                cloud = _read(Item(source, Path(source).name), self.format, self.sample)
+                records.append(json.dumps(pose_record(source, best_completions(self.models, [cloud])[0])))
+                messages.append("")
+            except ScarpError as error:
+                records.append("")
+                messages.append(str(error))
+        return {"source": np.array(list(block["source"])), "record": np.array(records),
+                "message": np.array(messages)}
+
+
+def _dataset(ray, rows: list[dict], actor, options: dict):
+    return ray.data.from_items(rows, override_num_blocks=max(1, -(-len(rows) // BLOCK))).map_batches(
+        actor, batch_size=BLOCK, batch_format="numpy", fn_constructor_kwargs=options,
+        concurrency=(1, _workers(ray)), num_cpus=1, max_restarts=3, max_task_retries=3)
+
+
+def complete_on_ray(*, address: str, items: Sequence, target: Callable, summary, progress=None, **options) -> None:
+    """Complete ``items`` (:class:`~scarp.inference.files.Item`) on Ray, writing each to ``target(item)``;
+    counts and failures go to ``summary`` as on the local path."""
+    ray = start_ray(address)
+    rows = [dict(source=i.source, relative=str(i.relative), folder=i.folder or "", target=target(i)) for i in items]
+    if not rows:
+        return
+    targets = {row["source"]: row["target"] for row in rows}
+    for block in _dataset(ray, rows, _CompleteActor, options).iter_batches(batch_size=None, batch_format="numpy"):
+        for source, message in zip(block["source"], block["message"]):
+            if message:
+                summary.failures.append((str(source), str(message)))
+            else:
+                summary.done += 1
+                summary.written.append(targets[str(source)])
+        if progress:
+            progress(len(block["source"]))
+
+
+def pose_on_ray(*, address: str, items: Sequence, summary, progress=None, **options):
+    """The pose records of ``items`` computed on Ray, in the order they finish; failures go to ``summary``."""
+    import json
+
+    ray = start_ray(address)
+    rows = [dict(source=i.source) for i in items]
+    if not rows:
+        return
+    for block in _dataset(ray, rows, _PoseActor, options).iter_batches(batch_size=None, batch_format="numpy"):
+        for source, record, message in zip(block["source"], block["record"], block["message"]):
+            if message:
+                summary.failures.append((str(source), str(message)))
+            else:
+                summary.done += 1
+                yield json.loads(str(record))
+        if progress:
+            progress(len(block["source"]))
