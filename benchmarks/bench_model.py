@@ -2,8 +2,8 @@
 ``Completer.complete`` of the README's example with the shipped mug weights, with and
 without the ICP refinement) and training-step time at batch 16, against the step of
 the configuration before the speed-up, measured in the same run: fully connected
-tensor products in the pose branch, the loss's neighbour search by a dense cdist
-and argmin, and no posed-output loss.
+tensor products in the pose branch at its widths then (16x0e + 8x1o + 4x2e), the
+loss's neighbour search by a dense cdist and argmin, and no posed-output loss.
 
 Run on demand, not in CI, on an idle machine:
 
@@ -64,7 +64,7 @@ def main() -> None:
     search = losses_module._nearest_indices
     losses_module._nearest_indices = _dense_search
     try:
-        before = _step_time(dataclasses.replace(config, product="full"), posed_weight=0.0,
+        before = _step_time(dataclasses.replace(config, product="full", pose_widths=(16, 8, 4)), posed_weight=0.0,
                             repeat=max(5, args.repeat // 2))
     finally:
         losses_module._nearest_indices = search

@@ -73,7 +73,7 @@ def eval_command(
     naive: Annotated[Optional[str], typer.Option("--naive", help="Run folder of baseline (b), `scarp train --baseline naive`.")] = None,
     multistage: Annotated[Optional[str], typer.Option("--multistage", help="Run folder of baseline (c), `scarp train --baseline multistage`.")] = None,
     refine: Annotated[bool, typer.Option("--refine", help="Also score every learned method after the rigid ICP refinement of `scarp complete` (columns <method>+icp).")] = False,
-    flips: Annotated[bool, typer.Option("--flips/--no-flips", help="With --refine, also start SCARP's ICP from the other front, as `scarp complete` does.")] = True,
+    flips: Annotated[bool, typer.Option("--flips/--no-flips", help="With --refine, also start SCARP's ICP from the other front and keep the better start (not done by `scarp complete`).")] = False,
     corrupt: Annotated[str, typer.Option("--corrupt", help="Add to each test view first: none, outliers (2 % more points, uniform in the view's box grown by 50 %) or table (a disc of 30 % more points under the object).")] = "none",
     clean: Annotated[bool, typer.Option("--clean/--no-clean", help="Clean each view as `scarp complete` does before the learned methods see it.")] = True,
     json_out: JsonOpt = False,

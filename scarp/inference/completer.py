@@ -96,7 +96,6 @@ class Completer:
         self.card = card
         self.refine = refine
         self.clean = clean
-        self.symmetry = card.get("symmetry", "none")
         recipe = card.get("data", {}).get("recipe") or card.get("data_recipe") or {}
         self.view_points = int(recipe.get("view", {}).get("n_partial", TRAINING_VIEW_POINTS))
 
@@ -162,8 +161,7 @@ class Completer:
         # The network ran on the input centred and divided by its extent; so does the refinement.
         points, rotation, translation = out["output"][j], out["rotation"][j], out["translation"][j]
         if self.refine:
-            flip = (rotation[:, 2], translation) if self.symmetry == "none" else None
-            fix, shift = align_to_observed(points, prepared.local.astype(np.float64), flip=flip)
+            fix, shift = align_to_observed(points, prepared.local.astype(np.float64))
             points, rotation, translation = points @ fix.T + shift, fix @ rotation, translation @ fix.T + shift
         centre, extent = prepared.centre, prepared.extent
         points = points * extent + centre

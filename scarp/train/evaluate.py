@@ -16,10 +16,10 @@ Baselines have no canonical frame or pose, so only the posed metrics apply.
 
 With ``refine``, every learned method is also scored after the rigid ICP
 refinement that ``scarp complete`` applies (rows ``<method>+icp``), with the
-same cut-off for all. For SCARP in a category with a front, the refinement
-also starts from the other front (``flips``; a half turn about the predicted
-up axis) and keeps the start that explains the observed points better, as
-``scarp complete`` does.
+same cut-off for all. With ``flips``, SCARP's refinement in a category with
+a front also starts from the other front (a half turn about the predicted
+up axis) and keeps the start that explains the observed points better; it
+is off by default, as in ``scarp complete`` (docs/results.md says why).
 
 Every learned method sees its input as ``scarp complete`` prepares it
 (:func:`scarp.inference.completer.prepare_input`: cleaned unless ``clean``
@@ -62,7 +62,7 @@ def _angles(rotation_pred: np.ndarray, rotation_true: np.ndarray) -> tuple[float
 
 def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = "test", limit: int = 0,
              naive: str | os.PathLike | None = None, multistage: str | os.PathLike | None = None,
-             refine: bool = False, flips: bool = True, corrupt: str = "none", clean: bool = True, batch: int = 32,
+             refine: bool = False, flips: bool = False, corrupt: str = "none", clean: bool = True, batch: int = 32,
              progress: Callable[[int], None] | None = None) -> dict:
     """Evaluate a SCARP run folder, the partial baseline and any baseline run folders on a dataset split.
 
