@@ -11,30 +11,18 @@ pytest.importorskip("ray")
 pytest.importorskip("torch")
 pytestmark = pytest.mark.ray
 
-from test_inference import SMALL, _cloud  # noqa: E402
+from test_inference import _cloud, weights  # noqa: E402, F401
 
 from scarp.io import read_points, write_points  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def cluster(tmp_path_factory):
+def cluster(weights):
     import ray
 
-    from scarp.inference.weights import sha256_of
-    from scarp.model import Scarp
-
-    folder = tmp_path_factory.mktemp("weights")
-    import torch
-    from safetensors.torch import save_file
-
-    torch.manual_seed(0)
-    save_file(Scarp(SMALL).state_dict(), str(folder / "mug.safetensors"))
-    card = dict(category="mug", kind="scarp", weights="mug.safetensors", sha256=sha256_of(folder / "mug.safetensors"),
-                parameters=0, config=SMALL.to_dict(), evaluation={})
-    (folder / "mug.json").write_text(json.dumps(card))
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
-             runtime_env={"env_vars": {"SCARP_WEIGHTS": str(folder), "OMP_NUM_THREADS": "1"}})
-    yield folder
+             runtime_env={"env_vars": {"SCARP_WEIGHTS": str(weights), "OMP_NUM_THREADS": "1"}})
+    yield weights
     ray.shutdown()
 
 
