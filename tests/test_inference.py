@@ -201,3 +201,18 @@ def test_explained_fraction_against_its_definition():
     assert explained_fraction(grid[:30] + [0.0, 0.0, 1.5], grid) == 0.0
     half = np.vstack([grid[:20], grid[:20] + [0.0, 0.0, 5.0]])
     assert explained_fraction(half, grid) == 0.5
+
+
+def test_a_run_folder_loads_with_its_training_density(weights, tmp_path):
+    import shutil
+
+    run = tmp_path / "run"
+    run.mkdir()
+    shutil.copy(weights / "mug.safetensors", run / "model.safetensors")
+    # A run's config.json names its dataset by path under "data" and keeps the recipe apart.
+    (run / "config.json").write_text(json.dumps(dict(kind="scarp", model=SMALL.to_dict(), category="mug",
+                                                     symmetry="none", data="data/mug",
+                                                     data_recipe={"view": {"n_partial": 512}})))
+    completer = Completer.load(run)
+    assert completer.view_points == 512
+    assert completer.complete(_cloud(12, 2000)).points.shape == (64, 3)

@@ -34,6 +34,14 @@ TRAINING_VIEW_POINTS = 1024
 """Points of a training view, for models whose card does not say."""
 
 
+def training_view_points(card: dict) -> int:
+    """Points of a training view of a model, from its card (``data.recipe``) or its run config
+    (``data_recipe``; there ``data`` is the dataset's path), 1,024 where neither says."""
+    data = card.get("data")
+    recipe = card.get("data_recipe") or (data.get("recipe") if isinstance(data, dict) else None) or {}
+    return int(recipe.get("view", {}).get("n_partial", TRAINING_VIEW_POINTS))
+
+
 def explained_fraction(observed: np.ndarray, completion: np.ndarray) -> float:
     """The fraction of observed points within the completion's median point spacing of it.
 
@@ -96,8 +104,7 @@ class Completer:
         self.card = card
         self.refine = refine
         self.clean = clean
-        recipe = card.get("data", {}).get("recipe") or card.get("data_recipe") or {}
-        self.view_points = int(recipe.get("view", {}).get("n_partial", TRAINING_VIEW_POINTS))
+        self.view_points = training_view_points(card)
 
     @classmethod
     def from_pretrained(cls, category: str, *, folder: str | os.PathLike | None = None,

@@ -188,7 +188,6 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
             return out
         return str(Path(out) / item.relative.with_suffix(output_suffix(item, format)))
 
-    models = completers(category=category, weights=weights, refine=refine, clean=clean)
     summary = Summary()
     pending = []
     for item in items:
@@ -207,6 +206,7 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
                         category=category, weights=weights, refine=refine, clean=clean, format=format,
                         sample=sample, merge=merge, pose_json=pose_json)
         return summary
+    models = completers(category=category, weights=weights, refine=refine, clean=clean)
     pool = ThreadPoolExecutor(workers) if workers > 1 else None
     try:
         for batch in _batches(pending):
@@ -264,7 +264,6 @@ def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | 
     :func:`complete_files` (records then come in the order they finish)."""
     summary = summary if summary is not None else Summary()
     items = expand_inputs(inputs, glob=glob)
-    models = completers(category=category, weights=weights, refine=refine, clean=clean)
     if ray:
         if any(item.source == "-" for item in items):
             raise ScarpError("--ray reads files on the cluster's nodes: stdin cannot take part")
@@ -273,6 +272,7 @@ def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | 
         yield from pose_on_ray(address=ray, items=items, summary=summary, progress=progress, category=category,
                                weights=weights, refine=refine, clean=clean, format=format, sample=sample)
         return
+    models = completers(category=category, weights=weights, refine=refine, clean=clean)
     for batch in _batches(items):
         for item, cloud in _load_batch(batch, format, sample, summary):
             try:

@@ -73,7 +73,7 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
 
     from scarp.data.records import load_split, read_meta
     from scarp.geometry import align_to_observed
-    from scarp.inference.completer import prepare_input
+    from scarp.inference.completer import prepare_input, training_view_points
     from scarp.inference.weights import load_run
     from scarp.metrics import chamfer_distance, earth_movers_distance, fscore
 
@@ -83,17 +83,18 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
     records = load_split(data, split)
     count = len(records["scale"]) if not limit else min(limit, len(records["scale"]))
     runs = {"scarp": model, "naive": naive, "multistage": multistage}
-    networks = {}
+    networks, configs = {}, {}
     for name, folder in runs.items():
         if folder is None:
             continue
         networks[name], saved = load_run(folder)
+        configs[name] = saved
         if saved["kind"] != name:
             raise ScarpError(f"{folder} holds a {saved['kind']} model, not {name}")
         if saved["category"] != meta["category"]:
             raise ScarpError(f"{folder} was trained on {saved['category']}, but {data} holds {meta['category']}")
     network = networks["scarp"]
-    view_points = int(saved_view_points(model))
+    view_points = training_view_points(configs["scarp"])
     symmetric = meta["symmetry"] == "continuous-z"
     frame_free = meta["symmetry"] != "none" or not flips
     learned = list(networks)
@@ -151,13 +152,3 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
                 summary[method][key + "_median"] = float(np.median(values))
     return summary
 
-
-def saved_view_points(run: str | os.PathLike) -> int:
-    """Points of the training views of a run (its data recipe), 1,024 where it does not say."""
-    import json
-    from pathlib import Path
-
-    from scarp.inference.completer import TRAINING_VIEW_POINTS
-
-    saved = json.loads((Path(run) / "config.json").read_text())
-    return int(saved.get("data_recipe", {}).get("view", {}).get("n_partial", TRAINING_VIEW_POINTS))
