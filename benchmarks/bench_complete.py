@@ -1,9 +1,14 @@
 """`scarp complete` throughput over a folder, and one file from a cold start, as whole processes;
-with ``--ray``, the same folder on a local Ray started by the command, in the same run.
+with ``--ray``, the same folder on a local Ray started by the command, in the same run; with
+``--auto``, the same folder with ``--category auto`` (the classifier, then one model a file).
 
 Needs installed weights (``scarp models``). Run on demand, not in CI:
 
-    python benchmarks/bench_complete.py [--files 1000] [--category mug] [--ray]
+    python benchmarks/bench_complete.py [--files 1000] [--category mug] [--ray] [--auto]
+        [--mixed data]
+
+``--mixed ROOT`` fills the folder with test views of every category that has a dataset
+``ROOT/<category>`` (in turn), instead of copies of the README's example.
 """
 
 from __future__ import annotations
@@ -22,18 +27,30 @@ def main() -> None:
     parser.add_argument("--files", type=int, default=1000)
     parser.add_argument("--category", default="mug")
     parser.add_argument("--ray", action="store_true", help="also time --ray local (needs scarp[ray])")
+    parser.add_argument("--auto", action="store_true", help="also time --category auto")
+    parser.add_argument("--mixed", help="dataset root: use test views of its categories as the files")
     parser.add_argument("--example", default=str(Path(__file__).parents[1] / "examples" / "mug_partial.ply"))
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
         scans = Path(folder, "scans")
         scans.mkdir()
-        for k in range(args.files):
-            shutil.copy(args.example, scans / f"scan_{k:05d}.ply")
+        if args.mixed:
+            _mixed_views(Path(args.mixed), scans, args.files)
+        else:
+            for k in range(args.files):
+                shutil.copy(args.example, scans / f"scan_{k:05d}.ply")
         start = time.perf_counter()
         subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out")), "--category", args.category],
                        check=True, capture_output=True)
         seconds = time.perf_counter() - start
         print(f"folder of {args.files}: {seconds:.1f} s, {args.files / seconds:.1f} files/s (target 30)")
+        if args.auto:
+            start = time.perf_counter()
+            subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out_auto")), "--category", "auto"],
+                           check=True, capture_output=True)
+            auto = time.perf_counter() - start
+            print(f"the same with --category auto: {auto:.1f} s, {args.files / auto:.1f} files/s "
+                  f"({seconds / auto:.2f}x --category {args.category})")
         if args.ray:
             start = time.perf_counter()
             subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out_ray")), "--category",
@@ -48,6 +65,16 @@ def main() -> None:
         start = time.perf_counter()
         subprocess.run([sys.executable, "-c", "pass"], check=True)
         print(f"one file, whole process: {cold:.2f} s (target 4 s; bare python {time.perf_counter() - start:.2f} s)")
+
+
+def _mixed_views(root: Path, folder: Path, count: int) -> None:
+    from scarp.data.records import load_split
+    from scarp.data.shapes import CATEGORIES
+    from scarp.io import write_points
+
+    views = [load_split(root / name, "test")["partial"] for name in CATEGORIES if (root / name / "meta.json").is_file()]
+    for k in range(count):
+        write_points(folder / f"scan_{k:05d}.ply", views[k % len(views)][k // len(views) % len(views[k % len(views)])])
 
 
 if __name__ == "__main__":

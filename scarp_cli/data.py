@@ -86,6 +86,7 @@ def data_from_meshes_command(
     category: Annotated[str, typer.Option("--category", help="Category the meshes belong to.")],
     out: Annotated[str, typer.Option("--out", help="Dataset folder to create.")],
     up: Annotated[str, typer.Option("--up", help="The meshes' up axis: z, or y (turned to +z).")] = "z",
+    y_up: Annotated[Optional[list[str]], typer.Option("--y-up", help="Meshes whose file name matches this glob are y-up whatever --up says (repeat for more).")] = None,
     views: Annotated[int, typer.Option("--views", help="Views per mesh.")] = 4,
     split: Annotated[str, typer.Option("--split", help="Split the records go to.")] = "test",
     seed: Annotated[int, typer.Option("--seed", help="Seed of poses and views.")] = 0,
@@ -113,7 +114,7 @@ def data_from_meshes_command(
                         dropout=dropout, flying=flying, stray=stray)
     with counting_progress(f"meshes {category}") as progress:
         task = progress.add_task("meshes", total=None)
-        meta = from_meshes(folder=folder, category_name=category, out=out, up=up, views=views, seed=seed,
+        meta = from_meshes(folder=folder, category_name=category, out=out, up=up, y_up=y_up or (), views=views, seed=seed,
                            split=split, view=view, workers=_workers(workers), overwrite=overwrite,
                            progress=lambda k: progress.advance(task, k))
     say(f"wrote {out}: {len(meta['recipe']['files'])} meshes, " +

@@ -19,7 +19,7 @@ from scarp_cli.app import (
     say,
 )
 
-CategoryOpt = Annotated[str, typer.Option("--category", help="A category with installed weights, or auto: every installed model runs and the one whose completion explains the points best wins.")]
+CategoryOpt = Annotated[str, typer.Option("--category", help="A category with installed weights, or auto: the installed classifier picks the category (the two likeliest run when it is unsure, and the completion that explains the points better wins); without a classifier every installed model runs.")]
 WeightsOpt = Annotated[Optional[str], typer.Option("--weights", help="Your own model: a weights card (.json), its .safetensors, or a `scarp train` run folder.")]
 GlobOpt = Annotated[str, typer.Option("--glob", help="Files to take from folder inputs (searched recursively).")]
 RefineOpt = Annotated[bool, typer.Option("--refine/--no-refine", help="Move the completion rigidly onto the observed points (ICP) and correct the pose with it.")]
@@ -145,9 +145,10 @@ def models_command(json_out: JsonOpt = False) -> None:
     from scarp.inference.weights import installed_models, weights_folder
 
     cards = installed_models()
+    classifiers = installed_models(kind="classifier")
     if json_out:
-        for card in cards:
-            print(json.dumps({k: card[k] for k in ("category", "kind", "parameters", "sha256", "path", "evaluation")}))
+        for card in cards + classifiers:
+            print(json.dumps({k: card.get(k) for k in ("category", "kind", "parameters", "sha256", "path", "evaluation")}))
         return
     if not cards:
         say(f"no models installed in {weights_folder()}")
@@ -157,4 +158,6 @@ def models_command(json_out: JsonOpt = False) -> None:
         scarp_row = evaluation.get("scarp+icp") or evaluation.get("scarp", {})
         figures = ", ".join(f"{k} {scarp_row[k]:.3g}" for k in ("cd_x1e3", "z_axis_deg_median") if k in scarp_row)
         print(f"{card['category']}\t{card['parameters']:,} parameters\t{figures}\t{card['path']}")
-
+    for card in classifiers:
+        print(f"auto\tclassifier of {len(card['categories'])} categories\t"
+              f"accuracy {card['evaluation']['accuracy']:.3g} ({card['evaluation']['split']})\t{card['path']}")

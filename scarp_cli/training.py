@@ -35,6 +35,7 @@ def train_command(
     baseline: Annotated[Optional[str], typer.Option("--baseline", help="Train a baseline instead: naive (no pose branch) or multistage (PCA frame).")] = None,
     rotation_head: Annotated[str, typer.Option("--rotation-head", help="SCARP's rotation head, new runs only: axis (l=2 axis line and Gram-Schmidt) or svd (the paper's SVD of three vectors).")] = "axis",
     posed_weight: Annotated[float, typer.Option("--posed-weight", help="SCARP: weight of the end-to-end loss on the output in the observed pose (0: the paper's losses alone).")] = 4.0,
+    init: Annotated[Optional[str], typer.Option("--init", help="Fine-tune: start a new run from these weights of the same kind (a run folder, or weights/<category>.json); their config is kept.")] = None,
 ) -> None:
     """Train SCARP (or a baseline) on a dataset: checkpoints every 2 minutes, resumable, one JSON line per logged step."""
     if device not in ("cpu", "cuda"):
@@ -57,7 +58,7 @@ def train_command(
             progress.update(task, completed=step, description=text)
 
         result = train(data=data, out=out, category=category, kind=baseline or "scarp", config=config,
-                       options=options, resume=resume, progress=report)
+                       options=options, resume=resume, init=init, progress=report)
     pose = f", median z-axis error {result['z_median_deg']:.1f} deg" if "z_median_deg" in result else ""
     say(f"step {result['step']}: validation posed CD x10^3 {result['posed_cd_x1e3']:.4g}{pose}; "
          f"model in {out}/model.safetensors")
@@ -112,6 +113,7 @@ def export_command(
     run: Annotated[str, typer.Argument(help="Run folder written by `scarp train`.")],
     evaluation: Annotated[list[str], typer.Option("--eval", help="JSON files written by `scarp eval --json` for this run; the first gives the card's headline figures (repeat the option for more).")],
     out: Annotated[str, typer.Option("--out", help="Weights folder.")] = "weights",
+    float16: Annotated[bool, typer.Option("--float16/--float32", help="Store the weights as float16 (they load as float32) or as trained.")] = True,
 ) -> None:
     """Ship a trained run as <out>/<category>.safetensors with its JSON card (config, data, figures, sha256)."""
     from pathlib import Path
@@ -124,4 +126,55 @@ def export_command(
             summaries.append(json.loads(Path(path).read_text()))
         except (OSError, ValueError) as error:
             raise ScarpError(f"{path}: cannot read the evaluation JSON ({error})") from None
-    say(f"wrote {export_weights(run=run, evaluation=summaries[0], more=summaries[1:], out=out)}")
+    say(f"wrote {export_weights(run=run, evaluation=summaries[0], more=summaries[1:], out=out, float16=float16)}")
+
+
+@app.command("train-classifier")
+@handle_errors
+def train_classifier_command(
+    data: Annotated[list[str], typer.Option("--data", help="A dataset folder of one category (repeat: one per category).")],
+    out: Annotated[str, typer.Option("--out", help="Run folder: config, log.jsonl, model.")],
+    epochs: Annotated[int, typer.Option("--epochs", help="Passes over the training views.")] = 30,
+    max_minutes: Annotated[float, typer.Option("--max-minutes", help="Stop after the epoch that passes this wall-clock budget.")] = 30.0,
+    per_category: Annotated[int, typer.Option("--per-category", help="Training views drawn of each category (0: all).")] = 4800,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the draws and the initialisation.")] = 0,
+) -> None:
+    """Train the category classifier that lets `--category auto` run one model per file.
+
+    It learns from the training views of the datasets, prepared as `scarp complete` prepares its
+    inputs, and keeps the epoch with the best validation accuracy.
+    """
+    from scarp.train.classify import train_classifier
+
+    with counting_progress("epoch") as progress:
+        task = progress.add_task("epoch", total=epochs)
+        best = train_classifier(data=data, out=out, epochs=epochs, max_minutes=max_minutes, per_category=per_category,
+                                seed=seed, progress=lambda epoch, row: progress.update(task, completed=epoch))
+    say(f"epoch {best['epoch']}: validation accuracy {best['val_accuracy']:.4f}; model in {out}/model.safetensors")
+
+
+@app.command("eval-classifier")
+@handle_errors
+def eval_classifier_command(
+    data: Annotated[list[str], typer.Option("--data", help="A dataset folder of one category (repeat for more).")],
+    model: Annotated[str, typer.Option("--model", help="Run folder of `scarp train-classifier`, or weights/classifier.json.")] = "weights/classifier.json",
+    split: Annotated[str, typer.Option("--split", help="train, val or test.")] = "test",
+    limit: Annotated[int, typer.Option("--limit", help="The first N views of each dataset only (0: all).")] = 0,
+    json_out: JsonOpt = False,
+) -> None:
+    """Score the category classifier: accuracy and confusion matrix (rows: true, columns: predicted)."""
+    from scarp.inference.classify import Classifier
+    from scarp.train.classify import confusion_matrix
+
+    classifier = Classifier.load(model)
+    with counting_progress("views") as progress:
+        task = progress.add_task("views", total=None)
+        result = confusion_matrix(model=classifier, data=data, split=split, limit=limit,
+                                  progress=lambda k: progress.advance(task, k))
+    if json_out:
+        print(json.dumps(result))
+        return
+    print("\t".join(["true \\ predicted", *result["classes"]]))
+    for name, row in zip(result["categories"], result["confusion"]):
+        print("\t".join([name, *map(str, row)]))
+    say(f"accuracy {result['accuracy']:.4f} over {sum(result['counts'])} views of split {split}")

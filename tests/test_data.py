@@ -177,6 +177,14 @@ def test_from_meshes_normalises(tmp_path):
     extent = np.ptp(full, axis=0)
     assert extent[2] < extent[0] and extent[2] < extent[1]
 
+    # Per-file: the same box z-up, and a copy named to match --y-up, in one folder.
+    box.export(folder / "tall_y.obj")
+    from_meshes(folder=folder, category_name="can", out=tmp_path / "mixed", views=1, y_up=["*_y.obj"])
+    mixed = load_split(tmp_path / "mixed", "test")
+    sources = [json.loads(p)["source"] for p in mixed["params"]]
+    heights = {name: np.ptp(full[:, 2]) for name, full in zip(sources, mixed["full"].astype(np.float64))}
+    assert heights["box.obj"] > heights["tall_y.obj"]
+
 
 @pytest.mark.parametrize("kwargs,words", [
     (dict(category="mug", n=-5), "--n must be a positive"),

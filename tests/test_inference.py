@@ -146,8 +146,9 @@ def test_cli_pose_json_and_canonicalize(env, tmp_path):
     write_points(tmp_path / "a.ply", _cloud(8))
     done = run_scarp("pose", str(tmp_path / "a.ply"), "--json")
     record = json.loads(done.stdout)
-    assert list(record) == ["file", "rotation", "quaternion", "translation", "scale", "matrix", "category", "score",
-                            "observed_points", "input_points"]
+    assert list(record) == ["file", "rotation", "quaternion", "translation", "scale", "matrix", "category",
+                            "probability", "score", "observed_points", "input_points"]
+    assert record["probability"] is None  # one model and no classifier: nothing was predicted
     assert record["input_points"] == 300 and record["observed_points"] <= 300
     matrix = np.array(record["matrix"])
     np.testing.assert_allclose(matrix[:3, :3], record["scale"] * np.array(record["rotation"]), atol=1e-9)

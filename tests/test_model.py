@@ -172,6 +172,26 @@ def test_training_smoke_and_resume(tmp_path):
     assert card["sha256"] == sha256_of(tmp_path / "weights" / "mug.safetensors")
     assert card["training"]["steps"] == 5 and card["evaluation"]["samples"] == 6 and card["kind"] == "scarp"
 
+    from safetensors.torch import load_file
+
+    from scarp.errors import ScarpError
+
+    # Fine-tuning starts from the weights given, whatever config the call passes.
+    still = TrainOptions(batch=4, max_steps=1, lr=1e-30, val_samples=4)
+    for source in (tmp_path / "run", tmp_path / "weights" / "mug.json"):
+        out = tmp_path / f"tuned_{source.name}"
+        train(data=data, out=out, options=still, init=str(source), config=ScarpConfig())
+        start, tuned = load_file(str(tmp_path / "run" / "model.safetensors")), load_file(str(out / "model.safetensors"))
+        # A step moves the normalisation statistics, but at this rate no weight.
+        learned = [k for k in start if "running_" not in k and "num_batches" not in k]
+        assert learned and all(torch.allclose(start[k].float(), tuned[k].float(), atol=1e-6) for k in learned)
+        saved = json.loads((out / "config.json").read_text())
+        assert saved["init"]["sha256"] == sha256_of(tmp_path / "run" / "model.safetensors")
+    with pytest.raises(ScarpError, match="holds a scarp model"):
+        train(data=data, out=tmp_path / "wrong", kind="multistage", options=still, init=str(tmp_path / "run"))
+    with pytest.raises(ScarpError, match="--init starts a new run"):
+        train(data=data, out=tmp_path / "run", options=still, init=str(tmp_path / "run"), resume=True)
+
 
 def test_pca_frame_is_a_deterministic_proper_rotation():
     from scarp.model import pca_frame

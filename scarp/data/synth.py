@@ -229,11 +229,11 @@ def normalise_mesh(vertices: np.ndarray, faces: np.ndarray, *, up: str = "z") ->
 
 
 def _mesh_shard(task: tuple) -> int:
-    files, root, name, up, views, seed, config, split, number, folder, first = task
+    files, root, name, ups, views, seed, config, split, number, folder, first = task
     from scarp.io import read_mesh
 
     samples = []
-    for offset, path in enumerate(files):
+    for offset, (path, up) in enumerate(zip(files, ups)):
         vertices, faces = read_mesh(path)
         vertices = normalise_mesh(vertices, faces, up=up)
         params = json.dumps({"source": Path(path).relative_to(root).as_posix(), "up": up})
@@ -244,12 +244,13 @@ def _mesh_shard(task: tuple) -> int:
 
 
 def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.PathLike, up: str = "z",
-                views: int = 4, seed: int = 0, split: str = "test", view: ViewConfig | None = None,
+                y_up: Sequence[str] = (), views: int = 4, seed: int = 0, split: str = "test", view: ViewConfig | None = None,
                 workers: int = 1, overwrite: bool = False, progress: Callable[[int], None] | None = None) -> dict:
     """Build records from every mesh under a folder (OBJ, STL, OFF, GLB, PLY with faces).
 
     Each mesh is normalised (:func:`normalise_mesh`) and seen ``views`` times.
-    All records go to one split (``test`` by default: real objects are for
+    Its up axis is ``up``, or y where its file name matches a glob pattern of
+    ``y_up`` (folders that mix sources mix conventions). All records go to one split (``test`` by default: real objects are for
     evaluation).
     """
     info = category(category_name)
@@ -264,16 +265,19 @@ def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.
     files = sorted(p for p in root.rglob("*") if p.suffix.lower() in (".obj", ".stl", ".off", ".glb", ".ply"))
     if not files:
         raise ScarpError(f"{folder}: holds no mesh files (.obj .stl .off .glb .ply)")
+    from fnmatch import fnmatch
+
+    ups = ["y" if any(fnmatch(p.name, pattern) for pattern in y_up) else up for p in files]
     target = _prepare(out, overwrite)
     per_shard = max(1, 256 // views)
-    tasks = [(files[k:k + per_shard], root, category_name, up, views, seed, view, split, k // per_shard,
+    tasks = [(files[k:k + per_shard], root, category_name, ups[k:k + per_shard], views, seed, view, split, k // per_shard,
               str(target), k) for k in range(0, len(files), per_shard)]
     _run(tasks, _mesh_shard, workers, progress)
     meta = dict(format="scarp-records/1", source="meshes", scarp=__version__, category=category_name,
                 kind=info.kind, symmetry=info.symmetry,
                 counts={s: (len(files) * views if s == split else 0) for s in SPLITS},
                 recipe=dict(folder=str(folder), files=[p.relative_to(root).as_posix() for p in files], up=up,
-                            views=views, seed=seed, view=view.to_dict()))
+                            y_up=list(y_up), views=views, seed=seed, view=view.to_dict()))
     _write_meta(target, meta)
     return meta
 

@@ -70,6 +70,7 @@ class Completion:
             the number of output points.
         kept: (N,) bool, the input points taken for the object's (all of them without cleaning).
         plane: (4,) ``(n, d)``, ``x · n + d = 0``, of the support the cleaning removed, or None.
+        probability: the classifier's probability of ``category`` under ``--category auto``, else None.
     """
 
     points: np.ndarray
@@ -81,6 +82,7 @@ class Completion:
     score: float
     kept: np.ndarray
     plane: np.ndarray | None = None
+    probability: float | None = None
 
 
 class Completer:
@@ -115,7 +117,7 @@ class Completer:
         folder = Path(folder) if folder else weights_folder()
         card = folder / f"{category}.json"
         if not card.is_file():
-            available = sorted(p.stem for p in folder.glob("*.json")) if folder.is_dir() else []
+            available = sorted(p.stem for p in folder.glob("*.json") if p.stem != "classifier") if folder.is_dir() else []
             raise ScarpError(f"no installed model for {category!r} in {folder}; installed: {', '.join(available) or 'none'}")
         return cls.load(card, refine=refine, clean=clean)
 
@@ -156,11 +158,17 @@ class Completer:
         clouds = [points] if single else list(points)
         prepared = [prepare_input(cloud, size=self.model.config.input_points, view_points=self.view_points,
                                   clean=self.clean, name=f"cloud {k}") for k, cloud in enumerate(clouds)]
+        results = self.complete_prepared(prepared)
+        return results[0] if single else results
+
+    def complete_prepared(self, prepared: Sequence["Prepared"]) -> list[Completion]:
+        """Complete clouds already made ready by :func:`prepare_input` at this model's sizes."""
+        import torch
+
         inputs = torch.from_numpy(np.stack([p.local for p in prepared]).astype(np.float32))
         with torch.no_grad():
             out = {k: v.double().numpy() for k, v in self.model(inputs).items()}
-        results = [self._result(out, j, p) for j, p in enumerate(prepared)]
-        return results[0] if single else results
+        return [self._result(out, j, p) for j, p in enumerate(prepared)]
 
     def _result(self, out: dict, j: int, prepared: "Prepared") -> Completion:
         from scarp.geometry import align_to_observed

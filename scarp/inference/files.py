@@ -88,8 +88,9 @@ def expand_inputs(inputs: Sequence[str], *, glob: str = "*") -> list[Item]:
 
 
 def completers(*, category: str, weights: str | None, refine: bool = True, clean: bool = True) -> list[Completer]:
-    """The models to run: ``weights`` if given, every installed one for ``auto``, else the category's;
-    ``refine`` and ``clean`` as in :class:`Completer`."""
+    """The models to run: ``weights`` if given; for ``auto`` the installed classifier in front of
+    the installed models (:class:`~scarp.inference.classify.AutoCompleter`), or without a classifier
+    every installed model; else the category's. ``refine`` and ``clean`` as in :class:`Completer`."""
     from scarp.inference.weights import installed_models
 
     options = dict(refine=refine, clean=clean)
@@ -99,6 +100,12 @@ def completers(*, category: str, weights: str | None, refine: bool = True, clean
         cards = installed_models()
         if not cards:
             raise ScarpError("--category auto: no models are installed (see `scarp models`)")
+        classifiers = installed_models(kind="classifier")
+        if classifiers and len(cards) > 1:
+            from scarp.inference.classify import AutoCompleter, Classifier
+
+            return [AutoCompleter(Classifier.load(classifiers[0]["path"]), {card["category"]: card for card in cards},
+                                  **options)]
         return [Completer.load(card["path"], **options) for card in cards]
     return [Completer.from_pretrained(category, **options)]
 
@@ -119,7 +126,7 @@ def pose_record(item: str, completion: Completion) -> dict:
     return dict(file=item, rotation=completion.rotation.tolist(), quaternion=[w, x, y, z],
                 translation=completion.translation.tolist(), scale=completion.scale,
                 matrix=pose_matrix(completion.rotation, completion.translation, completion.scale).tolist(),
-                category=completion.category, score=completion.score,
+                category=completion.category, probability=completion.probability, score=completion.score,
                 observed_points=int(completion.kept.sum()), input_points=len(completion.kept))
 
 

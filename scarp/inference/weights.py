@@ -75,7 +75,9 @@ def read_card(path: str | os.PathLike, *, verify: bool = True) -> dict:
     return dict(card, path=str(weights))
 
 
-def installed_models(folder: str | os.PathLike | None = None) -> list[dict]:
-    """The cards of every model in the weights folder, checksums verified."""
+def installed_models(folder: str | os.PathLike | None = None, *, kind: str | None = "scarp") -> list[dict]:
+    """The cards of the models of ``kind`` (None: every kind, the category classifier included)
+    in the weights folder, checksums verified."""
     folder = Path(folder) if folder else weights_folder()
-    return [read_card(card) for card in sorted(folder.glob("*.json"))] if folder.is_dir() else []
+    cards = [read_card(card) for card in sorted(folder.glob("*.json"))] if folder.is_dir() else []
+    return [card for card in cards if kind is None or card.get("kind") == kind]

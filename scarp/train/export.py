@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 from pathlib import Path
 
 from scarp import __version__
@@ -19,7 +18,7 @@ from scarp.io.atomic import atomic_write
 
 
 def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.PathLike = "weights",
-                   more: list[dict] = ()) -> Path:
+                   more: list[dict] = (), float16: bool = True) -> Path:
     """Copy a run's weights to ``out/<category>.safetensors`` and write ``out/<category>.json``.
 
     Args:
@@ -28,6 +27,8 @@ def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.Pa
         out: the weights folder.
         more: further summaries of ``scarp eval --json`` (other data, corrupted views), kept in the
             card's ``evaluations`` after the headline one.
+        float16: store the floating-point tensors as float16 (half the size in git; they load as
+            float32), else as trained.
 
     Returns:
         The path of the card.
@@ -37,6 +38,8 @@ def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.Pa
     if not weights.is_file() or not (folder / "config.json").is_file():
         raise ScarpError(f"{run}: needs model.safetensors and config.json, as `scarp train` writes them")
     saved = json.loads((folder / "config.json").read_text())
+    if saved["kind"] == "classifier":
+        return _export_classifier(folder, saved, evaluation, Path(out))
     category = saved["category"]
     for summary in (evaluation, *more):
         if summary.get("category") != category:
@@ -46,19 +49,46 @@ def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.Pa
     target.mkdir(parents=True, exist_ok=True)
     destination = target / f"{category}.safetensors"
 
-    def copy(stream) -> None:
-        with open(weights, "rb") as source:
-            shutil.copyfileobj(source, stream)
-
-    atomic_write(destination, copy)
+    atomic_write(destination, lambda stream: stream.write(_weights_bytes(weights, float16)))
     card = dict(
         category=category, kind=saved["kind"], scarp=__version__, weights=destination.name,
-        sha256=sha256_of(destination), parameters=saved["parameters"], config=saved["model"],
+        sha256=sha256_of(destination), dtype="float16" if float16 else "float32", parameters=saved["parameters"], config=saved["model"],
         symmetry=saved["symmetry"], data=dict(recipe=saved["data_recipe"]),
-        training=dict(options=saved["options"], steps=rows[-1]["step"],
+        training=dict(options=saved["options"], init=saved.get("init"), steps=rows[-1]["step"],
                       minutes=max(row.get("minutes", 0.0) for row in rows)),
         evaluation=evaluation, evaluations=[evaluation, *more],
     )
     path = target / f"{category}.json"
+    atomic_write(path, lambda stream: stream.write(json.dumps(card, indent=2).encode()))
+    return path
+
+
+def _weights_bytes(path: Path, float16: bool) -> bytes:
+    """The safetensors file at ``path``, its floating-point tensors cast to float16 if asked."""
+    if not float16:
+        return path.read_bytes()
+    from safetensors.torch import load_file, save
+
+    state = load_file(str(path))
+    return save({k: v.half() if v.is_floating_point() else v for k, v in state.items()})
+
+
+def _export_classifier(folder: Path, saved: dict, evaluation: dict, target: Path) -> Path:
+    """``out/classifier.safetensors`` and its card; ``evaluation`` is ``scarp eval-classifier --json``'s."""
+    from scarp.inference.classify import CLASSIFIER
+
+    if "accuracy" not in evaluation:
+        raise ScarpError("a classifier's evaluation is the JSON of `scarp eval-classifier --json`")
+    rows = [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines() if line.strip()]
+    target.mkdir(parents=True, exist_ok=True)
+    destination = target / f"{CLASSIFIER}.safetensors"
+    atomic_write(destination, lambda stream: stream.write((folder / "model.safetensors").read_bytes()))
+    card = dict(kind="classifier", scarp=__version__, weights=destination.name, sha256=sha256_of(destination),
+                config=saved["model"], input_points=saved["input_points"], categories=saved["model"]["categories"],
+                data=dict(recipes=saved["data_recipes"], train_views=saved["train_views"]),
+                training=dict(options=saved["options"], epochs=len(rows),
+                              best=max(rows, key=lambda row: row["val_accuracy"])),
+                evaluation=evaluation)
+    path = target / f"{CLASSIFIER}.json"
     atomic_write(path, lambda stream: stream.write(json.dumps(card, indent=2).encode()))
     return path

@@ -116,7 +116,7 @@ class _Split:
 
 
 def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | None = None, kind: str = "scarp",
-          options: TrainOptions = TrainOptions(), config=None, resume: bool = False,
+          options: TrainOptions = TrainOptions(), config=None, resume: bool = False, init: str | None = None,
           progress: Callable[[int, dict], None] | None = None) -> dict:
     """Train (or resume) a SCARP model on a dataset folder.
 
@@ -128,6 +128,8 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         kind: ``scarp``, or a baseline: ``naive`` or ``multistage`` (new runs only).
         config: a :class:`~scarp.model.ScarpConfig` (new runs only).
         resume: continue the run in ``out`` from its checkpoint.
+        init: new runs only: start from these weights (a run folder, or installed weights: a card
+            or its ``.safetensors``) of the same kind; the config is theirs, ``config`` is ignored.
         progress: called with (step, losses) at every logged step.
 
     Returns:
@@ -150,6 +152,8 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         raise ScarpError(f"--posed-weight must be >= 0, not {options.posed_weight}")
     run = Path(out)
     checkpoint_path = run / "checkpoint.pt"
+    if resume and init:
+        raise ScarpError("--init starts a new run; --resume continues one from its own checkpoint")
     if resume:
         if not checkpoint_path.is_file():
             raise ScarpError(f"{out}: no checkpoint.pt to resume from")
@@ -162,6 +166,11 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
     else:
         if run.exists() and any(run.iterdir()):
             raise ScarpError(f"{out}: is not empty; pass --resume to continue the run there")
+        start_state = None
+        if init:
+            start_state, config, init_kind, init_sha = _initial_weights(init)
+            if init_kind != kind:
+                raise ScarpError(f"--init {init}: holds a {init_kind} model, but this run trains {kind}")
         run.mkdir(parents=True, exist_ok=True)
         config = config or ScarpConfig()
     if kind not in MODEL_KINDS:
@@ -179,7 +188,10 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         step = int(state["step"])
         rng = np.random.default_rng([options.seed, step])
     else:
+        if start_state is not None:
+            model.load_state_dict(start_state)
         (run / "config.json").write_text(json.dumps(dict(
+            init=dict(path=str(init), sha256=init_sha) if init else None,
             kind=kind, model=config.to_dict(), options=options.__dict__, data=str(data), data_recipe=meta["recipe"],
             category=meta["category"], symmetry=meta["symmetry"], parameters=count_parameters(model)), indent=2))
     symmetric = meta["symmetry"] == "continuous-z"
@@ -236,6 +248,27 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
 
     save_file({k: v.contiguous().cpu() for k, v in model.state_dict().items()}, str(run / "model.safetensors"))
     return dict(metrics, step=step)
+
+
+def _initial_weights(source: str):
+    """State dict, config, kind and sha256 of ``--init``: a run folder or installed weights."""
+    from safetensors.torch import load_file
+
+    from scarp.inference.weights import read_card, sha256_of
+    from scarp.model import ScarpConfig
+
+    path = Path(source)
+    if path.is_dir():
+        if not (path / "config.json").is_file() or not (path / "model.safetensors").is_file():
+            raise ScarpError(f"--init {source}: a run folder needs config.json and model.safetensors")
+        saved = json.loads((path / "config.json").read_text())
+        weights, kind, model = path / "model.safetensors", saved["kind"], saved["model"]
+    else:
+        card = read_card(path)
+        weights, kind, model = Path(card["path"]), card["kind"], card["config"]
+    # Weights stored as float16 train on in float32.
+    state = {key: value.float() for key, value in load_file(str(weights)).items()}
+    return state, ScarpConfig.from_dict(model), kind, sha256_of(weights)
 
 
 def validate(model, split: _Split, count: int) -> dict:

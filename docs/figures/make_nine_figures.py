@@ -1,0 +1,50 @@
+"""Draw docs/figures/nine_<category>.png: for three generated test views and one view of a real
+object (where one exists), the partial, SCARP's completion and the truth, in the observed pose.
+
+    python docs/figures/make_nine_figures.py [--data data] [--real data/real]
+
+Completions come from the installed weights (`scarp complete --category <category>`), as a user
+gets them. Run from the repository root after `docs/scripts/train_nine.sh`, the exports and
+`docs/scripts/real_views.sh`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import tempfile
+from pathlib import Path
+
+from scarp.data.records import load_split
+from scarp.data.shapes import CATEGORIES
+from scarp.io import write_points
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--data", default="data")
+    parser.add_argument("--real", default="data/real")
+    parser.add_argument("--examples", type=int, default=3)
+    args = parser.parse_args()
+    for name in CATEGORIES:
+        with tempfile.TemporaryDirectory() as folder:
+            work = Path(folder)
+            rows = [(load_split(Path(args.data) / name, "test"), k, f"test {k}") for k in range(args.examples)]
+            if (Path(args.real) / name / "meta.json").is_file():
+                rows.append((load_split(Path(args.real) / name, "test"), 0, "real"))
+            panels, titles = [], []
+            for j, (data, k, label) in enumerate(rows):
+                partial, truth, completed = (work / f"{j}_{part}.ply" for part in ("partial", "truth", "completed"))
+                write_points(partial, data["partial"][k])
+                write_points(truth, data["full_observed"][k])
+                subprocess.run(["scarp", "complete", str(partial), "-o", str(completed), "--category", name],
+                               check=True, capture_output=True)
+                panels += [str(partial), f"{partial}+{completed}", f"{partial}+{truth}"]
+                titles += [f"{label}: partial", "SCARP (red)", "truth (red)"]
+            subprocess.run(["scarp", "render", *panels, "--grid", "3", "--titles", ",".join(titles),
+                            "--point-size", "1.5", "-o", f"docs/figures/nine_{name}.png"], check=True)
+        print(f"docs/figures/nine_{name}.png")
+
+
+if __name__ == "__main__":
+    main()

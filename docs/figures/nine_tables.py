@@ -1,0 +1,98 @@
+"""Print the nine-category tables of docs/results.md from the JSON of docs/scripts/eval_nine.sh.
+
+    python docs/figures/nine_tables.py [runs/eval/nine]
+
+Table I (generated test split): CD x 10^3 of every method, then SCARP's EMD and pose errors.
+Real objects: CD x 10^3 of SCARP, (c) and (a) on clean views, with outliers and with a table.
+Averages are over the categories present, each category weighing the same.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+CATEGORIES = ("bowl", "bottle", "can", "mug", "basket", "plane", "car", "chair", "watercraft")
+METHODS = (("scarp", "SCARP"), ("scarp+icp", "SCARP + ICP"), ("multistage", "(c)"), ("multistage+icp", "(c) + ICP"),
+           ("naive", "(b)"), ("naive+icp", "(b) + ICP"), ("partial", "(a) partial"))
+POSE = (("emd_x1e2", "", "EMD × 10²"), ("rotation_deg", "_median", "rotation (°), median"),
+        ("rotation_deg", "", "rotation (°), mean"), ("translation", "_median", "translation (/ s), median"))
+
+
+def _cell(value) -> str:
+    return "—" if value is None else f"{value:.3g}"
+
+
+def _mean(values) -> float | None:
+    values = [v for v in values if v is not None]
+    return sum(values) / len(values) if values else None
+
+
+def cd_table(runs: dict[str, dict], methods=METHODS) -> str:
+    methods = [(key, label) for key, label in methods if any(key in run for run in runs.values())]
+    lines = ["| category | " + " | ".join(label for _, label in methods) + " | SCARP+ICP / (c)+ICP |",
+             "|---" * (len(methods) + 2) + "|"]
+    rows = {name: [run.get(key, {}).get("cd_x1e3") for key, _ in methods] for name, run in runs.items()}
+    for name, cells in rows.items():
+        run = runs[name]
+        ratio = _ratio(run, "multistage+icp")
+        lines.append(f"| {name} ({run['samples']}) | " + " | ".join(map(_cell, cells)) + f" | {_cell(ratio)} |")
+    averages = [_mean(cells[j] for cells in rows.values()) for j in range(len(methods))]
+    average = dict(zip([key for key, _ in methods], averages))
+    ratio = _ratio({k: {"cd_x1e3": v} for k, v in average.items()}, "multistage+icp")
+    lines.append("| **average** | " + " | ".join(map(_cell, averages)) + f" | {_cell(ratio)} |")
+    return "\n".join(lines)
+
+
+def _ratio(run: dict, other: str) -> float | None:
+    a, b = run.get("scarp+icp", {}).get("cd_x1e3"), run.get(other, {}).get("cd_x1e3")
+    return a / b if a and b else None
+
+
+def pose_table(runs: dict[str, dict]) -> str:
+    # ICP moves the completion rigidly: the canonical shape, and so its EMD, stays.
+    columns = [(method, key, suffix, f"{label}{' + ICP' if method.endswith('icp') else ''}")
+               for key, suffix, label in POSE for method in ("scarp", "scarp+icp")
+               if key != "emd_x1e2" or method == "scarp"]
+    lines = ["| category | " + " | ".join(c[-1] for c in columns) + " |", "|---" * (len(columns) + 1) + "|"]
+    rows = {name: [run[m].get(k + s) for m, k, s, _ in columns] for name, run in runs.items()}
+    for name, cells in rows.items():
+        lines.append(f"| {name} | " + " | ".join(map(_cell, cells)) + " |")
+    lines.append("| **average** | " + " | ".join(_cell(_mean(c[j] for c in rows.values())) for j in range(len(columns))) + " |")
+    return "\n".join(lines)
+
+
+def real_table(folder: Path) -> str:
+    lines = ["| category (views) | corrupt | SCARP + ICP | (c) + ICP | (a) partial | SCARP / (a) |", "|---" * 6 + "|"]
+    averages: dict[str, list] = {}
+    for name in CATEGORIES:
+        for corrupt in ("none", "outliers", "table"):
+            path = folder / f"real_{name}_{corrupt}.json"
+            if not path.is_file():
+                continue
+            run = json.loads(path.read_text())
+            cells = [run.get(m, {}).get("cd_x1e3") for m in ("scarp+icp", "multistage+icp", "partial")]
+            ratio = cells[0] / cells[2] if cells[0] and cells[2] else None
+            averages.setdefault(corrupt, []).append([*cells, ratio])
+            lines.append(f"| {name} ({run['samples']}) | {corrupt} | " + " | ".join(map(_cell, [*cells, ratio])) + " |")
+    for corrupt, rows in averages.items():
+        means = [_mean(row[j] for row in rows) for j in range(4)]
+        lines.append(f"| **average** ({len(rows)} categories) | {corrupt} | " + " | ".join(map(_cell, means)) + " |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    folder = Path(sys.argv[1] if len(sys.argv) > 1 else "runs/eval/nine")
+    runs = {name: json.loads((folder / f"{name}.json").read_text()) for name in CATEGORIES
+            if (folder / f"{name}.json").is_file()}
+    print("CD × 10³ (mean), generated test split:\n")
+    print(cd_table(runs) + "\n")
+    print("SCARP's shape and pose errors:\n")
+    print(pose_table(runs) + "\n")
+    print("Real objects, CD × 10³ (mean):\n")
+    print(real_table(folder))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,104 @@
+"""One-pass category prediction from rotation-invariant point features.
+
+:func:`invariant_features` describes each point by quantities that no
+rotation, translation or scaling of the cloud changes: its distance to the
+centroid, the absolute values of its coordinates along the principal axes
+(the sign of an axis is arbitrary, so only magnitudes are kept), the shape
+of its neighbourhood (normalised local eigenvalues, local size) and the
+alignment of its local normal with the principal axes, plus the cloud's own
+normalised principal variances. :class:`CategoryClassifier` is a PointNet on
+those features: a shared MLP, max and mean pooling, and a head giving one
+logit per category. Being invariant by construction, it needs no rotation
+augmentation and no pose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import torch
+from torch import nn
+
+FEATURES = 14
+"""Features per point of :func:`invariant_features`."""
+
+
+def invariant_features(points: torch.Tensor, neighbours: int = 16) -> torch.Tensor:
+    """Per-point features unchanged by a similarity transform of the cloud.
+
+    Args:
+        points: (B, P, 3) clouds, P > ``neighbours``; any position and scale.
+        neighbours: points of each local neighbourhood (the point itself included).
+
+    Returns:
+        (B, P, 14): radius, |principal coordinates| (3), local eigenvalues / their sum (3),
+        local RMS size, |local normal · principal axes| (3), global eigenvalues / their sum (3);
+        lengths in units of the cloud's RMS radius.
+    """
+    x = points - points.mean(dim=1, keepdim=True)
+    x = x / x.square().sum(-1).mean(-1).sqrt().clamp_min(1e-12)[:, None, None]
+    variances, axes = torch.linalg.eigh(x.transpose(1, 2) @ x / x.shape[1])
+    principal = (x @ axes).abs()
+    index = torch.cdist(x, x).topk(neighbours, dim=-1, largest=False).indices
+    local = x[torch.arange(len(x))[:, None, None], index]
+    local = local - local.mean(dim=2, keepdim=True)
+    local_variances, local_axes = torch.linalg.eigh(local.transpose(2, 3) @ local / neighbours)
+    local_variances = local_variances.clamp_min(0)
+    total = local_variances.sum(-1, keepdim=True)
+    normal = local_axes[..., 0]
+    alignment = (normal @ axes).abs()
+    spread = (variances / variances.sum(-1, keepdim=True))[:, None].expand(-1, x.shape[1], -1)
+    return torch.cat([x.norm(dim=-1, keepdim=True), principal, local_variances / total.clamp_min(1e-12),
+                      total.sqrt(), alignment, spread], dim=-1)
+
+
+@dataclass(frozen=True)
+class ClassifierConfig:
+    """Sizes of a :class:`CategoryClassifier`.
+
+    Attributes:
+        categories: the names of its classes, in logit order.
+        widths: the shared per-point MLP's layer widths.
+        head: the hidden width of the head.
+        neighbours: points of each local neighbourhood of :func:`invariant_features`.
+    """
+
+    categories: tuple[str, ...]
+    widths: tuple[int, ...] = (64, 128, 256)
+    head: int = 128
+    neighbours: int = field(default=16)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "ClassifierConfig":
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
+
+
+class CategoryClassifier(nn.Module):
+    """PointNet on :func:`invariant_features`: (B, P, 3) points → (B, C) logits."""
+
+    def __init__(self, config: ClassifierConfig):
+        super().__init__()
+        self.config = config
+        # Standardises the features, whose ranges differ by orders of magnitude.
+        self.scale = nn.BatchNorm1d(FEATURES)
+        layers, width = [], FEATURES
+        for out in config.widths:
+            layers += [nn.Linear(width, out), nn.ReLU()]
+            width = out
+        self.points = nn.Sequential(*layers)
+        self.head = nn.Sequential(nn.Linear(2 * width, config.head), nn.ReLU(), nn.Dropout(0.3),
+                                  nn.Linear(config.head, len(config.categories)))
+
+    def forward(self, points: torch.Tensor) -> torch.Tensor:
+        """Logits (B, C) of clouds ``points``: (B, P, 3)."""
+        features = invariant_features(points, self.config.neighbours)
+        return self.classify(features)
+
+    def classify(self, features: torch.Tensor) -> torch.Tensor:
+        """Logits (B, C) from precomputed ``features``: (B, P, 14)."""
+        b, p, f = features.shape
+        hidden = self.points(self.scale(features.reshape(b * p, f)).reshape(b, p, f))
+        return self.head(torch.cat([hidden.amax(dim=1), hidden.mean(dim=1)], dim=-1))

@@ -1,0 +1,164 @@
+"""``scarp train-classifier``: learn the one-pass category classifier of ``--category auto``.
+
+It trains on the network inputs of several datasets (one per category, made
+by ``scarp data synth``), exactly as :func:`scarp.inference.prepare_input`
+makes them at inference, so the classifier sees what ``scarp complete``
+feeds it. A run folder holds ``config.json``, ``log.jsonl`` (one line per
+epoch, validation accuracy included) and ``model.safetensors``, the weights
+of the epoch with the best validation accuracy.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from scarp.errors import ScarpError
+
+
+def _labelled_inputs(data: Sequence[str], categories: list[str], split: str, per_category: int,
+                     input_points: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    from scarp.train.loop import cached_network_inputs
+
+    rng = np.random.default_rng(seed)
+    inputs, labels = [], []
+    for folder in data:
+        from scarp.data.records import read_meta
+
+        label = categories.index(read_meta(folder)["category"])
+        views = cached_network_inputs(folder, split, input_points, workers=len(os.sched_getaffinity(0)))
+        if per_category and len(views) > per_category:
+            views = views[np.sort(rng.choice(len(views), per_category, replace=False))]
+        inputs.append(views)
+        labels.append(np.full(len(views), label))
+    return np.concatenate(inputs), np.concatenate(labels)
+
+
+def _features(model, inputs: np.ndarray, batch: int = 256):
+    import torch
+
+    from scarp.model.classifier import invariant_features
+
+    with torch.no_grad():
+        return torch.cat([invariant_features(torch.from_numpy(inputs[k:k + batch]), model.config.neighbours)
+                          for k in range(0, len(inputs), batch)])
+
+
+def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int = 30, max_minutes: float = 30.0,
+                     per_category: int = 4800, batch: int = 128, lr: float = 1e-3, seed: int = 0,
+                     progress: Callable[[int, dict], None] | None = None) -> dict:
+    """Train a :class:`~scarp.model.classifier.CategoryClassifier` on several datasets.
+
+    Args:
+        data: dataset folders, one per category, each with train and val splits.
+        out: run folder to create (must be empty or absent).
+        epochs, max_minutes: stop after whichever comes first.
+        per_category: training views drawn of each category (0: all), so that no category dominates.
+        batch, lr, seed: mini-batch size, Adam learning rate, seed of the draws and the initialisation.
+        progress: called with (epoch, row) after every epoch.
+
+    Returns:
+        The log row of the best epoch (``val_accuracy`` among its keys).
+    """
+    import torch
+    from safetensors.torch import save_file
+
+    from scarp.data.records import read_meta
+    from scarp.model.classifier import CategoryClassifier, ClassifierConfig
+
+    categories = [read_meta(folder)["category"] for folder in data]
+    if len(set(categories)) != len(categories) or len(categories) < 2:
+        raise ScarpError(f"--data needs one dataset per category, two or more; got {', '.join(categories)}")
+    run = Path(out)
+    if run.exists() and any(run.iterdir()):
+        raise ScarpError(f"{out}: is not empty; choose a new run folder")
+    run.mkdir(parents=True, exist_ok=True)
+    torch.manual_seed(seed)
+    model = CategoryClassifier(ClassifierConfig(categories=tuple(categories)))
+    train_inputs, train_labels = _labelled_inputs(data, categories, "train", per_category, 256, seed)
+    val_inputs, val_labels = _labelled_inputs(data, categories, "val", 0, 256, seed)
+    train_features, val_features = _features(model, train_inputs), _features(model, val_inputs)
+    train_labels, val_labels = torch.from_numpy(train_labels), torch.from_numpy(val_labels)
+    (run / "config.json").write_text(json.dumps(dict(
+        kind="classifier", model=model.config.to_dict(), input_points=256,
+        options=dict(epochs=epochs, per_category=per_category, batch=batch, lr=lr, seed=seed),
+        data=[str(folder) for folder in data], data_recipes=[read_meta(folder)["recipe"] for folder in data],
+        train_views=len(train_labels)), indent=2))
+    optimiser = torch.optim.Adam(model.parameters(), lr=lr)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, epochs)
+    rng = np.random.default_rng(seed)
+    start, best = time.monotonic(), None
+    with open(run / "log.jsonl", "w") as log:
+        for epoch in range(1, epochs + 1):
+            model.train()
+            order = torch.from_numpy(rng.permutation(len(train_labels)))
+            total = 0.0
+            for k in range(0, len(order), batch):
+                index = order[k:k + batch]
+                # A random half of each cloud's points: the pooled features must not hinge on a few.
+                keep = torch.from_numpy(rng.permutation(train_features.shape[1])[:train_features.shape[1] // 2])
+                loss = torch.nn.functional.cross_entropy(model.classify(train_features[index][:, keep]),
+                                                         train_labels[index])
+                optimiser.zero_grad()
+                loss.backward()
+                optimiser.step()
+                total += float(loss.detach()) * len(index)
+            schedule.step()
+            model.eval()
+            with torch.no_grad():
+                predicted = torch.cat([model.classify(val_features[k:k + 512]).argmax(-1)
+                                       for k in range(0, len(val_labels), 512)])
+            row = dict(epoch=epoch, minutes=round((time.monotonic() - start) / 60, 3),
+                       loss=total / len(order), val_accuracy=float((predicted == val_labels).double().mean()))
+            log.write(json.dumps(row) + "\n")
+            log.flush()
+            if progress:
+                progress(epoch, row)
+            if best is None or row["val_accuracy"] >= best["val_accuracy"]:
+                best = row
+                save_file({k: v.contiguous() for k, v in model.state_dict().items()}, str(run / "model.safetensors"))
+            if row["minutes"] >= max_minutes:
+                break
+    return best
+
+
+def confusion_matrix(*, model, data: Sequence[str], split: str = "test", limit: int = 0,
+                     progress: Callable[[int], None] | None = None) -> dict:
+    """Accuracy and confusion of a classifier on the network inputs of datasets' ``split``.
+
+    Args:
+        model: a :class:`~scarp.inference.classify.Classifier`.
+        data: dataset folders; their categories must be among the classifier's.
+        split: the split to score.
+        limit: the first N views of each dataset only (0: all).
+        progress: called with the number of views done after each dataset.
+
+    Returns:
+        ``{"accuracy", "categories", "confusion", "counts", "split"}``: ``confusion[i][j]``
+        counts views of ``categories[i]`` predicted as the classifier's ``classes[j]``.
+    """
+    from scarp.data.records import read_meta
+    from scarp.train.loop import cached_network_inputs
+
+    rows, counts, right, names = [], [], 0, []
+    for folder in data:
+        name = read_meta(folder)["category"]
+        if name not in model.categories:
+            raise ScarpError(f"{folder}: holds {name}, which the classifier does not know")
+        views = cached_network_inputs(folder, split, model.input_points, workers=len(os.sched_getaffinity(0)))
+        views = views[:limit] if limit else views
+        predicted = model.probabilities(views).argmax(axis=1)
+        row = np.bincount(predicted, minlength=len(model.categories))
+        rows.append(row.tolist())
+        counts.append(len(views))
+        right += int(row[model.categories.index(name)])
+        names.append(name)
+        if progress:
+            progress(len(views))
+    return dict(accuracy=right / max(1, sum(counts)), categories=names, classes=list(model.categories),
+                confusion=rows, counts=counts, split=split)

@@ -1,0 +1,167 @@
+"""The one-pass category classifier of ``--category auto``: invariance, training, routing."""
+
+import json
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("e3nn")
+
+from conftest import run_scarp  # noqa: E402
+from scarp.model.classifier import CategoryClassifier, ClassifierConfig, invariant_features  # noqa: E402
+
+
+def _similarity(rng):
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.random(random_state=int(rng.integers(1 << 30))).as_matrix(), 10 ** rng.uniform(-3, 3), rng.normal(size=3) * 100
+
+
+def _cloud(rng, n=200):
+    x = rng.normal(size=(n, 3)) * [3.0, 2.0, 1.0]
+    return x + 0.3 * x ** 2
+
+
+def test_features_do_not_change_under_a_similarity_transform(rng):
+    x = torch.from_numpy(np.stack([_cloud(rng) for _ in range(3)]))
+    r, s, t = _similarity(rng)
+    moved = s * x @ torch.from_numpy(r).T + torch.from_numpy(t)
+    a, b = invariant_features(x), invariant_features(moved)
+    assert a.shape == (3, 200, 14) and a.dtype == torch.float64
+    assert torch.allclose(a, b, atol=1e-7)
+
+
+def test_features_against_a_naive_reference(rng):
+    x = _cloud(rng, 60)
+    features = invariant_features(torch.from_numpy(x[None]), neighbours=8)[0].numpy()
+    c = x - x.mean(axis=0)
+    c = c / np.sqrt((c ** 2).sum(axis=1).mean())
+    values, axes = np.linalg.eigh(c.T @ c / len(c))
+    for i in (0, 17, 59):
+        near = c[np.argsort(np.linalg.norm(c - c[i], axis=1))[:8]]
+        local_values, local_axes = np.linalg.eigh(np.cov(near.T, bias=True))
+        expected = [np.linalg.norm(c[i]), *np.abs(c[i] @ axes), *(local_values / local_values.sum()),
+                    np.sqrt(local_values.sum()), *np.abs(local_axes[:, 0] @ axes), *(values / values.sum())]
+        np.testing.assert_allclose(features[i], expected, atol=1e-9)
+
+
+def test_classifier_logits_are_invariant_in_float64(rng):
+    torch.manual_seed(0)
+    model = CategoryClassifier(ClassifierConfig(categories=("mug", "bowl", "can"))).double().eval()
+    x = torch.from_numpy(_cloud(rng)[None])
+    r, s, t = _similarity(rng)
+    moved = s * x @ torch.from_numpy(r).T + torch.from_numpy(t)
+    assert torch.allclose(model(x), model(moved), atol=1e-8)
+
+
+@pytest.fixture(scope="module")
+def datasets(tmp_path_factory):
+    from scarp.data.synth import Recipe, synthesize
+    from scarp.data.views import ViewConfig
+
+    root = tmp_path_factory.mktemp("classes")
+    for category in ("mug", "bowl"):
+        synthesize(recipe=Recipe(category=category, n=40, view=ViewConfig(n_partial=128, n_full=256)),
+                   out=root / category)
+    return [str(root / "mug"), str(root / "bowl")]
+
+
+def test_training_export_and_confusion(datasets, tmp_path):
+    from scarp.inference.classify import Classifier
+    from scarp.inference.weights import sha256_of
+    from scarp.train.classify import confusion_matrix, train_classifier
+    from scarp.train.export import export_weights
+
+    best = train_classifier(data=datasets, out=tmp_path / "run", epochs=3, batch=8)
+    rows = [json.loads(line) for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
+    assert [row["epoch"] for row in rows] == [1, 2, 3] and best["val_accuracy"] == max(r["val_accuracy"] for r in rows)
+    result = confusion_matrix(model=Classifier.load(tmp_path / "run"), data=datasets, split="test")
+    assert result["categories"] == ["mug", "bowl"] and result["classes"] == ["mug", "bowl"]
+    assert [sum(row) for row in result["confusion"]] == result["counts"]
+    right = result["confusion"][0][0] + result["confusion"][1][1]
+    assert result["accuracy"] == pytest.approx(right / sum(result["counts"]))
+    card = json.loads(export_weights(run=tmp_path / "run", evaluation=result, out=tmp_path / "weights").read_text())
+    assert card["kind"] == "classifier" and card["sha256"] == sha256_of(tmp_path / "weights" / "classifier.safetensors")
+    loaded = Classifier.load(tmp_path / "weights" / "classifier.json")
+    probabilities = loaded.probabilities(np.random.default_rng(0).normal(size=(5, 256, 3)))
+    assert probabilities.shape == (5, 2) and np.allclose(probabilities.sum(axis=1), 1)
+
+
+def test_training_refuses_one_category_twice(datasets, tmp_path):
+    from scarp.errors import ScarpError
+    from scarp.train.classify import train_classifier
+
+    with pytest.raises(ScarpError, match="one dataset per category"):
+        train_classifier(data=[datasets[0], datasets[0]], out=tmp_path / "run")
+
+
+@pytest.fixture(scope="module")
+def weights(tmp_path_factory):
+    """Two small random SCARP models (mug, bowl) and a random classifier of mug, bowl and can."""
+    from safetensors.torch import save_file
+
+    from scarp.inference.weights import sha256_of
+    from scarp.model import Scarp
+    from test_inference import SMALL
+
+    folder = tmp_path_factory.mktemp("weights")
+    for seed, category in enumerate(("mug", "bowl")):
+        torch.manual_seed(seed)
+        save_file(Scarp(SMALL).state_dict(), str(folder / f"{category}.safetensors"))
+        card = dict(category=category, kind="scarp", weights=f"{category}.safetensors", parameters=0,
+                    sha256=sha256_of(folder / f"{category}.safetensors"), config=SMALL.to_dict(),
+                    evaluation={"scarp": {"cd_x1e3": 1.0}})
+        (folder / f"{category}.json").write_text(json.dumps(card))
+    config = ClassifierConfig(categories=("mug", "bowl", "can"), widths=(8, 8), head=8)
+    torch.manual_seed(0)
+    save_file(CategoryClassifier(config).state_dict(), str(folder / "classifier.safetensors"))
+    card = dict(kind="classifier", weights="classifier.safetensors", sha256=sha256_of(folder / "classifier.safetensors"),
+                config=config.to_dict(), input_points=SMALL.input_points, categories=list(config.categories),
+                evaluation={"accuracy": 0.5, "split": "test"})
+    (folder / "classifier.json").write_text(json.dumps(card))
+    return folder
+
+
+def _auto(weights):
+    from scarp.inference.classify import AutoCompleter, Classifier
+    from scarp.inference.weights import installed_models
+
+    cards = {card["category"]: card for card in installed_models(weights)}
+    return AutoCompleter(Classifier.load(weights / "classifier.json"), cards)
+
+
+def test_candidates_renormalise_over_installed_models_and_add_the_runner_up(weights):
+    auto = _auto(weights)
+    chosen = auto.candidates(np.array([[0.1, 0.1, 0.8], [0.45, 0.5, 0.05], [0.95, 0.05, 0.0]]))
+    assert chosen[0] == [("mug", pytest.approx(0.5)), ("bowl", pytest.approx(0.5))]
+    assert [name for name, _ in chosen[1]] == ["bowl", "mug"]
+    assert chosen[2] == [("mug", pytest.approx(0.95))]
+
+
+def test_auto_completion_is_the_chosen_models_own(weights):
+    from scarp import Completer
+    from scarp.inference.completer import prepare_input
+
+    auto = _auto(weights)
+    x = np.random.default_rng(3).normal(size=(300, 3)) * [0.05, 0.03, 0.02]
+    result = auto.complete(x)
+    local = prepare_input(x, size=auto.input_points, view_points=auto.view_points).local
+    options = auto.candidates(auto.classifier.probabilities(local[None]))[0]
+    assert result.category in dict(options) and result.probability == pytest.approx(dict(options)[result.category])
+    own = Completer.load(weights / f"{result.category}.json").complete(x)
+    np.testing.assert_allclose(result.points, own.points, atol=1e-9)
+    assert len(auto.complete([x, x[::-1]])) == 2
+
+
+def test_pose_json_reports_category_and_probability(weights, tmp_path, monkeypatch):
+    from scarp.io import write_points
+
+    monkeypatch.setenv("SCARP_WEIGHTS", str(weights))
+    write_points(tmp_path / "scan.ply", np.random.default_rng(4).normal(size=(300, 3)) * [0.05, 0.03, 0.02])
+    done = run_scarp("pose", str(tmp_path / "scan.ply"), "--json")
+    assert done.returncode == 0, done.stderr
+    record = json.loads(done.stdout)
+    assert record["category"] in ("mug", "bowl") and 0 < record["probability"] <= 1
+    listed = run_scarp("models")
+    assert listed.returncode == 0 and b"auto\tclassifier of 3 categories" in listed.stdout
