@@ -160,17 +160,21 @@ def eval_classifier_command(
     model: Annotated[str, typer.Option("--model", help="Run folder of `scarp train-classifier`, or weights/classifier.json.")] = "weights/classifier.json",
     split: Annotated[str, typer.Option("--split", help="train, val or test.")] = "test",
     limit: Annotated[int, typer.Option("--limit", help="The first N views of each dataset only (0: all).")] = 0,
+    pipeline: Annotated[bool, typer.Option("--pipeline", help="Score the category `scarp complete --category auto` ends with, the installed models arbitrating where the classifier is unsure.")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Score the category classifier: accuracy and confusion matrix (rows: true, columns: predicted)."""
-    from scarp.inference.classify import Classifier
+    from scarp.inference.classify import AutoCompleter, Classifier
+    from scarp.inference.weights import installed_models
     from scarp.train.classify import confusion_matrix
 
     classifier = Classifier.load(model)
+    auto = AutoCompleter(classifier, {c["category"]: c for c in installed_models()}) if pipeline else None
     with counting_progress("views") as progress:
         task = progress.add_task("views", total=None)
-        result = confusion_matrix(model=classifier, data=data, split=split, limit=limit,
+        result = confusion_matrix(model=classifier, data=data, split=split, limit=limit, pipeline=auto,
                                   progress=lambda k: progress.advance(task, k))
+    result["pipeline"] = pipeline
     if json_out:
         print(json.dumps(result))
         return

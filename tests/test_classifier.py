@@ -165,3 +165,13 @@ def test_pose_json_reports_category_and_probability(weights, tmp_path, monkeypat
     assert record["category"] in ("mug", "bowl") and 0 < record["probability"] <= 1
     listed = run_scarp("models")
     assert listed.returncode == 0 and b"auto\tclassifier of 3 categories" in listed.stdout
+
+
+def test_pipeline_confusion_counts_the_categories_auto_ends_with(weights, datasets):
+    from scarp.train.classify import confusion_matrix
+
+    auto = _auto(weights)
+    result = confusion_matrix(model=auto.classifier, data=datasets, limit=5, pipeline=auto)
+    assert result["counts"] == [5, 5] and [sum(row) for row in result["confusion"]] == [5, 5]
+    # can has no installed model, so auto never ends there.
+    assert all(row[result["classes"].index("can")] == 0 for row in result["confusion"])

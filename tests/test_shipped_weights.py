@@ -28,3 +28,22 @@ def test_readme_main_job(tmp_path):
                      cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert len(read_points(tmp_path / "mug_full.ply").points) == 1024
+
+
+@pytest.mark.slow
+def test_shipped_classifier_knows_every_shipped_model_and_names_the_readme_mug():
+    from scarp.inference.classify import Classifier
+    from scarp.inference.completer import prepare_input
+    from scarp.inference.weights import installed_models
+
+    folder = REPO / "weights"
+    cards = installed_models(folder)
+    classifier = Classifier.load(folder / "classifier.json")
+    assert {card["category"] for card in cards} <= set(classifier.categories)
+    local = prepare_input(read_points(EXAMPLES / "mug_partial.ply").points, size=classifier.input_points).local
+    probabilities = classifier.probabilities(local[None])[0]
+    assert classifier.categories[probabilities.argmax()] == "mug" and probabilities.max() > 0.5
+    listed = run_scarp("models")
+    assert listed.returncode == 0
+    assert {line.split("\t")[0] for line in listed.stdout.decode().splitlines()} == \
+        {card["category"] for card in cards} | {"auto"}

@@ -1,5 +1,6 @@
 """Draw docs/figures/nine_<category>.png: for three generated test views and one view of a real
-object (where one exists), the partial, SCARP's completion and the truth, in the observed pose.
+object (where one exists), the partial, SCARP's completion and the truth, in the observed pose;
+and docs/figures/readme_nine.png, the first test view of every category with its completion.
 
     python docs/figures/make_nine_figures.py [--data data] [--real data/real]
 
@@ -11,6 +12,7 @@ gets them. Run from the repository root after `docs/scripts/train_nine.sh`, the 
 from __future__ import annotations
 
 import argparse
+import shutil
 import subprocess
 import tempfile
 from pathlib import Path
@@ -26,6 +28,8 @@ def main() -> None:
     parser.add_argument("--real", default="data/real")
     parser.add_argument("--examples", type=int, default=3)
     args = parser.parse_args()
+    overview, names = [], []
+    keep = Path(tempfile.mkdtemp())
     for name in CATEGORIES:
         with tempfile.TemporaryDirectory() as folder:
             work = Path(folder)
@@ -41,9 +45,18 @@ def main() -> None:
                                check=True, capture_output=True)
                 panels += [str(partial), f"{partial}+{completed}", f"{partial}+{truth}"]
                 titles += [f"{label}: partial", "SCARP (red)", "truth (red)"]
+                if j == 0:
+                    first = [keep / f"{name}_{p.name}" for p in (partial, completed)]
+                    for source, copy in zip((partial, completed), first):
+                        copy.write_bytes(source.read_bytes())
+                    overview.append("+".join(map(str, first)))
+                    names.append(f"{name}: partial, SCARP (red)")
             subprocess.run(["scarp", "render", *panels, "--grid", "3", "--titles", ",".join(titles),
                             "--point-size", "1.5", "-o", f"docs/figures/nine_{name}.png"], check=True)
         print(f"docs/figures/nine_{name}.png")
+    subprocess.run(["scarp", "render", *overview, "--grid", "3", "--titles", ",".join(names), "--point-size", "1.5",
+                    "-o", "docs/figures/readme_nine.png"], check=True)
+    shutil.rmtree(keep)
 
 
 if __name__ == "__main__":

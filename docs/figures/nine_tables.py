@@ -86,6 +86,12 @@ def main() -> None:
     folder = Path(sys.argv[1] if len(sys.argv) > 1 else "runs/eval/nine")
     runs = {name: json.loads((folder / f"{name}.json").read_text()) for name in CATEGORIES
             if (folder / f"{name}.json").is_file()}
+    for name, run in runs.items():
+        # Baseline (b) was scored in a run of its own, on the same test views.
+        naive = folder / f"{name}_naive.json"
+        if naive.is_file():
+            extra = json.loads(naive.read_text())
+            run.update({k: extra[k] for k in ("naive", "naive+icp") if k in extra})
     print("CD × 10³ (mean), generated test split:\n")
     print(cd_table(runs) + "\n")
     print("SCARP's shape and pose errors:\n")

@@ -127,7 +127,7 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
     return best
 
 
-def confusion_matrix(*, model, data: Sequence[str], split: str = "test", limit: int = 0,
+def confusion_matrix(*, model, data: Sequence[str], split: str = "test", limit: int = 0, pipeline=None,
                      progress: Callable[[int], None] | None = None) -> dict:
     """Accuracy and confusion of a classifier on the network inputs of datasets' ``split``.
 
@@ -136,6 +136,9 @@ def confusion_matrix(*, model, data: Sequence[str], split: str = "test", limit: 
         data: dataset folders; their categories must be among the classifier's.
         split: the split to score.
         limit: the first N views of each dataset only (0: all).
+        pipeline: an :class:`~scarp.inference.classify.AutoCompleter` around ``model``: score the
+            category that ``scarp complete --category auto`` ends with (the runner-up's model runs
+            where the classifier is unsure) on the raw views, instead of the classifier alone.
         progress: called with the number of views done after each dataset.
 
     Returns:
@@ -150,9 +153,17 @@ def confusion_matrix(*, model, data: Sequence[str], split: str = "test", limit: 
         name = read_meta(folder)["category"]
         if name not in model.categories:
             raise ScarpError(f"{folder}: holds {name}, which the classifier does not know")
-        views = cached_network_inputs(folder, split, model.input_points, workers=len(os.sched_getaffinity(0)))
-        views = views[:limit] if limit else views
-        predicted = model.probabilities(views).argmax(axis=1)
+        if pipeline is None:
+            views = cached_network_inputs(folder, split, model.input_points, workers=len(os.sched_getaffinity(0)))
+            views = views[:limit] if limit else views
+            predicted = model.probabilities(views).argmax(axis=1)
+        else:
+            from scarp.data.records import load_split
+
+            views = load_split(folder, split)["partial"]
+            views = views[:limit] if limit else views
+            predicted = np.array([model.categories.index(c.category) for k in range(0, len(views), 64)
+                                  for c in pipeline.complete(list(views[k:k + 64]))], dtype=int)
         row = np.bincount(predicted, minlength=len(model.categories))
         rows.append(row.tolist())
         counts.append(len(views))
