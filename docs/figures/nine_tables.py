@@ -64,7 +64,9 @@ def pose_table(runs: dict[str, dict]) -> str:
 
 
 def real_table(folder: Path) -> str:
-    lines = ["| category (views) | corrupt | SCARP + ICP | (c) + ICP | (a) partial | SCARP / (a) |", "|---" * 6 + "|"]
+    # Real meshes keep their own front, so only SCARP's up axis has a truth to compare with.
+    lines = ["| category (views) | corrupt | SCARP + ICP | (c) + ICP | (a) partial | SCARP / (a) "
+             "| SCARP EMD × 10² | SCARP + ICP z-axis (°), median |", "|---" * 8 + "|"]
     averages: dict[str, list] = {}
     for name in CATEGORIES:
         for corrupt in ("none", "outliers", "table"):
@@ -74,10 +76,11 @@ def real_table(folder: Path) -> str:
             run = json.loads(path.read_text())
             cells = [run.get(m, {}).get("cd_x1e3") for m in ("scarp+icp", "multistage+icp", "partial")]
             ratio = cells[0] / cells[2] if cells[0] and cells[2] else None
-            averages.setdefault(corrupt, []).append([*cells, ratio])
-            lines.append(f"| {name} ({run['samples']}) | {corrupt} | " + " | ".join(map(_cell, [*cells, ratio])) + " |")
+            row = [*cells, ratio, run["scarp"].get("emd_x1e2"), run["scarp+icp"].get("z_axis_deg_median")]
+            averages.setdefault(corrupt, []).append(row)
+            lines.append(f"| {name} ({run['samples']}) | {corrupt} | " + " | ".join(map(_cell, row)) + " |")
     for corrupt, rows in averages.items():
-        means = [_mean(row[j] for row in rows) for j in range(4)]
+        means = [_mean(row[j] for row in rows) for j in range(len(rows[0]))]
         lines.append(f"| **average** ({len(rows)} categories) | {corrupt} | " + " | ".join(map(_cell, means)) + " |")
     return "\n".join(lines)
 

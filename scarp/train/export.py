@@ -39,7 +39,7 @@ def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.Pa
         raise ScarpError(f"{run}: needs model.safetensors and config.json, as `scarp train` writes them")
     saved = json.loads((folder / "config.json").read_text())
     if saved["kind"] == "classifier":
-        return _export_classifier(folder, saved, evaluation, Path(out))
+        return _export_classifier(folder, saved, [evaluation, *more], Path(out))
     category = saved["category"]
     for summary in (evaluation, *more):
         if summary.get("category") != category:
@@ -73,11 +73,12 @@ def _weights_bytes(path: Path, float16: bool) -> bytes:
     return save({k: v.half() if v.is_floating_point() else v for k, v in state.items()})
 
 
-def _export_classifier(folder: Path, saved: dict, evaluation: dict, target: Path) -> Path:
-    """``out/classifier.safetensors`` and its card; ``evaluation`` is ``scarp eval-classifier --json``'s."""
+def _export_classifier(folder: Path, saved: dict, evaluations: list[dict], target: Path) -> Path:
+    """``out/classifier.safetensors`` and its card; ``evaluations`` are ``scarp eval-classifier --json``'s,
+    the first the card's headline."""
     from scarp.inference.classify import CLASSIFIER
 
-    if "accuracy" not in evaluation:
+    if any("accuracy" not in evaluation for evaluation in evaluations):
         raise ScarpError("a classifier's evaluation is the JSON of `scarp eval-classifier --json`")
     rows = [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines() if line.strip()]
     target.mkdir(parents=True, exist_ok=True)
@@ -88,7 +89,7 @@ def _export_classifier(folder: Path, saved: dict, evaluation: dict, target: Path
                 data=dict(recipes=saved["data_recipes"], train_views=saved["train_views"]),
                 training=dict(options=saved["options"], epochs=len(rows),
                               best=max(rows, key=lambda row: row["val_accuracy"])),
-                evaluation=evaluation)
+                evaluation=evaluations[0], evaluations=evaluations)
     path = target / f"{CLASSIFIER}.json"
     atomic_write(path, lambda stream: stream.write(json.dumps(card, indent=2).encode()))
     return path
