@@ -178,15 +178,21 @@ def test_training_smoke_and_resume(tmp_path):
 
     # Fine-tuning starts from the weights given, whatever config the call passes.
     still = TrainOptions(batch=4, max_steps=1, lr=1e-30, val_samples=4)
+    weights_of = {"run": tmp_path / "run" / "model.safetensors", "mug.json": tmp_path / "weights" / "mug.safetensors"}
     for source in (tmp_path / "run", tmp_path / "weights" / "mug.json"):
         out = tmp_path / f"tuned_{source.name}"
         train(data=data, out=out, options=still, init=str(source), config=ScarpConfig())
-        start, tuned = load_file(str(tmp_path / "run" / "model.safetensors")), load_file(str(out / "model.safetensors"))
+        start, tuned = load_file(str(weights_of[source.name])), load_file(str(out / "model.safetensors"))
         # A step moves the normalisation statistics, but at this rate no weight.
         learned = [k for k in start if "running_" not in k and "num_batches" not in k]
-        assert learned and all(torch.allclose(start[k].float(), tuned[k].float(), atol=1e-6) for k in learned)
+        assert learned and all(torch.allclose(start[k].float(), tuned[k], atol=1e-6) for k in learned)
         saved = json.loads((out / "config.json").read_text())
-        assert saved["init"]["sha256"] == sha256_of(tmp_path / "run" / "model.safetensors")
+        assert saved["init"]["sha256"] == sha256_of(weights_of[source.name])
+    # The export stored float16, which loads as the float32 weights rounded.
+    run_weights = load_file(str(weights_of["run"]))
+    exported = load_file(str(weights_of["mug.json"]))
+    assert all(exported[k].dtype == torch.float16 for k in learned)
+    assert all(torch.allclose(exported[k].float(), run_weights[k], rtol=1e-3, atol=1e-4) for k in learned)
     with pytest.raises(ScarpError, match="holds a scarp model"):
         train(data=data, out=tmp_path / "wrong", kind="multistage", options=still, init=str(tmp_path / "run"))
     with pytest.raises(ScarpError, match="--init starts a new run"):
