@@ -50,7 +50,7 @@ def main() -> None:
                     for source, copy in zip((partial, completed), first):
                         copy.write_bytes(source.read_bytes())
                     overview.append("+".join(map(str, first)))
-                    names.append(f"{name}: partial, SCARP (red)")
+                    names.append(f"{name}: SCARP (red) on the partial")
             subprocess.run(["scarp", "render", *panels, "--grid", "3", "--titles", ",".join(titles),
                             "--point-size", "1.5", "-o", f"docs/figures/nine_{name}.png"], check=True)
         print(f"docs/figures/nine_{name}.png")

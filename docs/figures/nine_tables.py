@@ -4,6 +4,7 @@
 
 Table I (generated test split): CD x 10^3 of every method, then SCARP's EMD and pose errors.
 Real objects: CD x 10^3 of SCARP, (c) and (a) on clean views, with outliers and with a table.
+Then the classifier's confusion matrices, where their JSON is there.
 Averages are over the categories present, each category weighing the same.
 """
 
@@ -85,6 +86,18 @@ def real_table(folder: Path) -> str:
     return "\n".join(lines)
 
 
+def confusion_table(result: dict) -> str:
+    """Rows: true category (views), columns: predicted; the diagonal in bold."""
+    classes = result["classes"]
+    lines = [f"| {result['split']} views | " + " | ".join(classes) + " | accuracy |", "|---" * (len(classes) + 2) + "|"]
+    for name, row, count in zip(result["categories"], result["confusion"], result["counts"]):
+        cells = [f"**{v}**" if c == name else str(v) for c, v in zip(classes, row)]
+        lines.append(f"| {name} ({count}) | " + " | ".join(cells) + f" | {row[classes.index(name)] / count:.3f} |")
+    balanced = _mean(row[classes.index(n)] / c for n, row, c in zip(result["categories"], result["confusion"], result["counts"]))
+    lines.append(f"| **all** | " + " | ".join("" for _ in classes) + f" | {result['accuracy']:.4f} (per category {balanced:.4f}) |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     folder = Path(sys.argv[1] if len(sys.argv) > 1 else "runs/eval/nine")
     runs = {name: json.loads((folder / f"{name}.json").read_text()) for name in CATEGORIES
@@ -101,6 +114,9 @@ def main() -> None:
     print(pose_table(runs) + "\n")
     print("Real objects, CD × 10³ (mean):\n")
     print(real_table(folder))
+    for name in ("classifier_test", "classifier_real", "classifier_pipeline"):
+        if (folder / f"{name}.json").is_file():
+            print(f"\n{name}:\n\n" + confusion_table(json.loads((folder / f"{name}.json").read_text())))
 
 
 if __name__ == "__main__":
