@@ -224,3 +224,17 @@ def test_baselines_complete_in_the_observed_frame():
         out = ShapeOnly(SMALL, frame).eval()(x)
         assert out["output"].shape == (2, 64, 3)
         assert (out["output"] - x.mean(dim=1, keepdim=True)).abs().max() < 1.0
+
+
+def test_rotation_errors_know_a_two_fold_symmetry():
+    from scipy.spatial.transform import Rotation
+
+    from scarp.train.evaluate import HALF_TURN, rotation_errors
+
+    truth = Rotation.random(random_state=3).as_matrix()
+    turned = truth @ HALF_TURN
+    z, plain = rotation_errors(turned, truth)
+    assert z == pytest.approx(0, abs=1e-6) and plain == pytest.approx(180, abs=1e-4)
+    assert rotation_errors(turned, truth, two_fold=True)[1] == pytest.approx(0, abs=1e-4)
+    tilt = truth @ Rotation.from_euler("x", 10, degrees=True).as_matrix()
+    assert rotation_errors(tilt @ HALF_TURN, truth, two_fold=True) == pytest.approx((10, 10), abs=1e-4)

@@ -6,7 +6,8 @@ canonical scale of the conventions):
 * ``cd_x1e3``: CD-L2 x 10³ between the output and the full shape, both in the observed pose;
 * ``fscore``: F-score@0.01 between the same two;
 * ``emd_x1e2``: exact EMD x 10² between the canonical X′ and the truth X (X resampled to |X′| points);
-* ``rotation_deg``: z-axis angle for categories with continuous symmetry, geodesic angle otherwise;
+* ``rotation_deg``: z-axis angle for categories with continuous symmetry, geodesic angle otherwise
+  (to the nearer of the two equivalent poses for basket's 2-fold symmetry about z);
   ``z_axis_deg`` is reported for every category;
 * ``translation``: ‖t′ − t‖ / s; ``scale``: |s′ − s| / s.
 
@@ -54,9 +55,17 @@ def corrupted(partial: np.ndarray, corrupt: str, rng: np.random.Generator) -> np
     return partial
 
 
-def _angles(rotation_pred: np.ndarray, rotation_true: np.ndarray) -> tuple[float, float]:
+HALF_TURN = np.diag([-1.0, -1.0, 1.0])
+"""A half turn about the canonical z axis, which maps a 2-fold symmetric shape onto itself."""
+
+
+def rotation_errors(rotation_pred: np.ndarray, rotation_true: np.ndarray, *, two_fold: bool = False) -> tuple[float, float]:
+    """Angles in degrees between the predicted and true z axes and geodesic, both (3, 3) rotations;
+    with ``two_fold`` the geodesic angle is the smaller one to the truth or to the truth turned by
+    :data:`HALF_TURN` (the two poses look the same)."""
     z = np.degrees(np.arccos(np.clip(rotation_pred[:, 2] @ rotation_true[:, 2], -1, 1)))
-    geodesic = np.degrees(np.arccos(np.clip((np.trace(rotation_pred.T @ rotation_true) - 1) / 2, -1, 1)))
+    truths = (rotation_true, rotation_true @ HALF_TURN) if two_fold else (rotation_true,)
+    geodesic = min(np.degrees(np.arccos(np.clip((np.trace(rotation_pred.T @ t) - 1) / 2, -1, 1))) for t in truths)
     return float(z), float(geodesic)
 
 
@@ -95,7 +104,7 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
             raise ScarpError(f"{folder} was trained on {saved['category']}, but {data} holds {meta['category']}")
     network = networks["scarp"]
     view_points = training_view_points(configs["scarp"])
-    symmetric = meta["symmetry"] == "continuous-z"
+    symmetric, two_fold = meta["symmetry"] == "continuous-z", meta["symmetry"] == "2-fold-z"
     frame_free = meta["symmetry"] != "none" or not flips
     learned = list(networks)
     names = ["scarp", "partial", *learned[1:]] + ([f"{name}+icp" for name in learned] if refine else [])
@@ -131,7 +140,7 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
                     row = dict(cd_x1e3=1e3 * chamfer_distance(points, truth),
                                fscore=fscore(points, truth, threshold=0.01))
                     if name == "scarp":
-                        z, geodesic = _angles(fix @ out["rotation"][j], records["rotation"][k])
+                        z, geodesic = rotation_errors(fix @ out["rotation"][j], records["rotation"][k], two_fold=two_fold)
                         translation = (out["translation"][j] @ fix.T + shift) * extent + centre
                         row.update(pose, rotation_deg=z if symmetric else geodesic, z_axis_deg=z,
                                    translation=float(np.linalg.norm(translation - records["translation"][k]) / s))
