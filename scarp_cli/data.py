@@ -114,8 +114,8 @@ def data_from_meshes_command(
                         dropout=dropout, flying=flying, stray=stray)
     with counting_progress(f"meshes {category}") as progress:
         task = progress.add_task("meshes", total=None)
-        meta = from_meshes(folder=folder, category_name=category, out=out, up=up, y_up=y_up or (), views=views, seed=seed,
-                           split=split, view=view, workers=_workers(workers), overwrite=overwrite,
+        meta = from_meshes(folder=folder, category_name=category, out=out, up=up, y_up=y_up or (), views=views,
+                           seed=seed, split=split, view=view, workers=_workers(workers), overwrite=overwrite,
                            progress=lambda k: progress.advance(task, k))
     say(f"wrote {out}: {len(meta['recipe']['files'])} meshes, " +
          ", ".join(f"{k} {v}" for k, v in meta["counts"].items()))

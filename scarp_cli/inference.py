@@ -144,8 +144,9 @@ def models_command(json_out: JsonOpt = False) -> None:
     """List the installed models with their evaluation figures."""
     from scarp.inference.weights import installed_models, weights_folder
 
-    cards = installed_models()
-    classifiers = installed_models(kind="classifier")
+    every = installed_models(kind=None)
+    cards = [card for card in every if card.get("kind") == "scarp"]
+    classifiers = [card for card in every if card.get("kind") == "classifier"]
     if json_out:
         for card in cards + classifiers:
             print(json.dumps({k: card.get(k) for k in ("category", "kind", "parameters", "sha256", "path", "evaluation")}))

@@ -157,18 +157,18 @@ def train_classifier_command(
 @handle_errors
 def eval_classifier_command(
     data: Annotated[list[str], typer.Option("--data", help="A dataset folder of one category (repeat for more).")],
-    model: Annotated[str, typer.Option("--model", help="Run folder of `scarp train-classifier`, or weights/classifier.json.")] = "weights/classifier.json",
+    model: Annotated[Optional[str], typer.Option("--model", help="Run folder of `scarp train-classifier`, or a classifier card (default: the installed classifier).")] = None,
     split: Annotated[str, typer.Option("--split", help="train, val or test.")] = "test",
     limit: Annotated[int, typer.Option("--limit", help="The first N views of each dataset only (0: all).")] = 0,
     pipeline: Annotated[bool, typer.Option("--pipeline", help="Score the category `scarp complete --category auto` ends with, the installed models arbitrating where the classifier is unsure.")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """Score the category classifier: accuracy and confusion matrix (rows: true, columns: predicted)."""
-    from scarp.inference.classify import AutoCompleter, Classifier
-    from scarp.inference.weights import installed_models
+    from scarp.inference.classify import CLASSIFIER, AutoCompleter, Classifier
+    from scarp.inference.weights import installed_models, weights_folder
     from scarp.train.classify import confusion_matrix
 
-    classifier = Classifier.load(model)
+    classifier = Classifier.load(model or weights_folder() / f"{CLASSIFIER}.json")
     auto = AutoCompleter(classifier, {c["category"]: c for c in installed_models()}) if pipeline else None
     with counting_progress("views") as progress:
         task = progress.add_task("views", total=None)

@@ -12,6 +12,7 @@ import json
 import os
 import shutil
 from dataclasses import dataclass, field
+from fnmatch import fnmatch
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -244,14 +245,14 @@ def _mesh_shard(task: tuple) -> int:
 
 
 def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.PathLike, up: str = "z",
-                y_up: Sequence[str] = (), views: int = 4, seed: int = 0, split: str = "test", view: ViewConfig | None = None,
-                workers: int = 1, overwrite: bool = False, progress: Callable[[int], None] | None = None) -> dict:
+                y_up: Sequence[str] = (), views: int = 4, seed: int = 0, split: str = "test",
+                view: ViewConfig | None = None, workers: int = 1, overwrite: bool = False, progress: Callable[[int], None] | None = None) -> dict:
     """Build records from every mesh under a folder (OBJ, STL, OFF, GLB, PLY with faces).
 
     Each mesh is normalised (:func:`normalise_mesh`) and seen ``views`` times.
     Its up axis is ``up``, or y where its file name matches a glob pattern of
-    ``y_up`` (folders that mix sources mix conventions). All records go to one split (``test`` by default: real objects are for
-    evaluation).
+    ``y_up`` (folders that mix sources mix conventions). All records go to
+    one split (``test`` by default: real objects are for evaluation).
     """
     info = category(category_name)
     view = (view or ViewConfig()).check()
@@ -265,13 +266,11 @@ def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.
     files = sorted(p for p in root.rglob("*") if p.suffix.lower() in (".obj", ".stl", ".off", ".glb", ".ply"))
     if not files:
         raise ScarpError(f"{folder}: holds no mesh files (.obj .stl .off .glb .ply)")
-    from fnmatch import fnmatch
-
     ups = ["y" if any(fnmatch(p.name, pattern) for pattern in y_up) else up for p in files]
     target = _prepare(out, overwrite)
     per_shard = max(1, 256 // views)
-    tasks = [(files[k:k + per_shard], root, category_name, ups[k:k + per_shard], views, seed, view, split, k // per_shard,
-              str(target), k) for k in range(0, len(files), per_shard)]
+    tasks = [(files[k:k + per_shard], root, category_name, ups[k:k + per_shard], views, seed, view, split,
+              k // per_shard, str(target), k) for k in range(0, len(files), per_shard)]
     _run(tasks, _mesh_shard, workers, progress)
     meta = dict(format="scarp-records/1", source="meshes", scarp=__version__, category=category_name,
                 kind=info.kind, symmetry=info.symmetry,

@@ -42,20 +42,24 @@ class Classifier:
         """Load a card ``.json`` (or the ``.safetensors`` beside it) or a ``scarp train-classifier`` run folder."""
         import json
 
-        from safetensors.torch import load_file
-
         from scarp.inference.weights import read_card
-        from scarp.model.classifier import CategoryClassifier, ClassifierConfig
 
         path = Path(path)
-        if path.is_dir():
-            if not (path / "config.json").is_file() or not (path / "model.safetensors").is_file():
-                raise ScarpError(f"{path}: needs config.json and model.safetensors, as `scarp train-classifier` writes them")
-            card = dict(json.loads((path / "config.json").read_text()), path=str(path / "model.safetensors"))
-        else:
-            card = read_card(path)
+        if not path.is_dir():
+            return cls.from_card(read_card(path))
+        if not (path / "config.json").is_file() or not (path / "model.safetensors").is_file():
+            raise ScarpError(f"{path}: needs config.json and model.safetensors, as `scarp train-classifier` writes them")
+        return cls.from_card(dict(json.loads((path / "config.json").read_text()), path=str(path / "model.safetensors")))
+
+    @classmethod
+    def from_card(cls, card: dict) -> "Classifier":
+        """The classifier of a checked card (or of a run's config with ``path`` set to its weights)."""
+        from safetensors.torch import load_file
+
+        from scarp.model.classifier import CategoryClassifier, ClassifierConfig
+
         if card.get("kind") != "classifier":
-            raise ScarpError(f"{path}: holds a {card.get('kind')} model, not a category classifier")
+            raise ScarpError(f"{card['path']}: holds a {card.get('kind')} model, not a category classifier")
         model = CategoryClassifier(ClassifierConfig.from_dict(card.get("config") or card["model"]))
         try:
             model.load_state_dict(load_file(card["path"]))
@@ -104,7 +108,7 @@ class AutoCompleter:
         from scarp.inference.completer import Completer
 
         if category not in self._models:
-            self._models[category] = Completer.load(self.cards[category]["path"], refine=self.refine, clean=self.clean)
+            self._models[category] = Completer.from_card(self.cards[category], refine=self.refine, clean=self.clean)
         return self._models[category]
 
     def candidates(self, probabilities: np.ndarray) -> list[list[tuple[str, float]]]:

@@ -125,10 +125,6 @@ class Completer:
     @classmethod
     def load(cls, path: str | os.PathLike, *, refine: bool = True, clean: bool = True) -> "Completer":
         """Load weights: a card ``.json``, the ``.safetensors`` beside one, or a ``scarp train`` run folder."""
-        from safetensors.torch import load_file
-
-        from scarp.model import ScarpConfig, build_model
-
         path = Path(path)
         if path.is_dir():
             from scarp.inference.weights import load_run
@@ -137,9 +133,17 @@ class Completer:
             return cls(model, saved["category"], dict(saved, path=str(path)), refine=refine, clean=clean)
         from scarp.inference.weights import read_card
 
-        card = read_card(path)
+        return cls.from_card(read_card(path), refine=refine, clean=clean)
+
+    @classmethod
+    def from_card(cls, card: dict, *, refine: bool = True, clean: bool = True) -> "Completer":
+        """The model of a card that :func:`~scarp.inference.weights.read_card` has read and checked."""
+        from safetensors.torch import load_file
+
+        from scarp.model import ScarpConfig, build_model
+
         if card.get("kind") != "scarp":
-            raise ScarpError(f"{path}: holds a {card.get('kind')} model; only scarp models complete and pose")
+            raise ScarpError(f"{card['path']}: holds a {card.get('kind')} model; only scarp models complete and pose")
         model = build_model("scarp", ScarpConfig.from_dict(card["config"]))
         try:
             model.load_state_dict(load_file(card["path"]))

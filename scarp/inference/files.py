@@ -97,16 +97,17 @@ def completers(*, category: str, weights: str | None, refine: bool = True, clean
     if weights:
         return [Completer.load(weights, **options)]
     if category == "auto":
-        cards = installed_models()
+        every = installed_models(kind=None)
+        cards = [card for card in every if card.get("kind") == "scarp"]
+        classifiers = [card for card in every if card.get("kind") == "classifier"]
         if not cards:
             raise ScarpError("--category auto: no models are installed (see `scarp models`)")
-        classifiers = installed_models(kind="classifier")
         if classifiers and len(cards) > 1:
             from scarp.inference.classify import AutoCompleter, Classifier
 
-            return [AutoCompleter(Classifier.load(classifiers[0]["path"]), {card["category"]: card for card in cards},
+            return [AutoCompleter(Classifier.from_card(classifiers[0]), {card["category"]: card for card in cards},
                                   **options)]
-        return [Completer.load(card["path"], **options) for card in cards]
+        return [Completer.from_card(card, **options) for card in cards]
     return [Completer.from_pretrained(category, **options)]
 
 

@@ -25,11 +25,11 @@ def _labelled_inputs(data: Sequence[str], categories: list[str], split: str, per
                      input_points: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     from scarp.train.loop import cached_network_inputs
 
+    from scarp.data.records import read_meta
+
     rng = np.random.default_rng(seed)
     inputs, labels = [], []
     for folder in data:
-        from scarp.data.records import read_meta
-
         label = categories.index(read_meta(folder)["category"])
         views = cached_network_inputs(folder, split, input_points, workers=len(os.sched_getaffinity(0)))
         if per_category and len(views) > per_category:

@@ -59,7 +59,8 @@ HALF_TURN = np.diag([-1.0, -1.0, 1.0])
 """A half turn about the canonical z axis, which maps a 2-fold symmetric shape onto itself."""
 
 
-def rotation_errors(rotation_pred: np.ndarray, rotation_true: np.ndarray, *, two_fold: bool = False) -> tuple[float, float]:
+def rotation_errors(rotation_pred: np.ndarray, rotation_true: np.ndarray, *,
+                    two_fold: bool = False) -> tuple[float, float]:
     """Angles in degrees between the predicted and true z axes and geodesic, both (3, 3) rotations;
     with ``two_fold`` the geodesic angle is the smaller one to the truth or to the truth turned by
     :data:`HALF_TURN` (the two poses look the same)."""
@@ -140,7 +141,8 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
                     row = dict(cd_x1e3=1e3 * chamfer_distance(points, truth),
                                fscore=fscore(points, truth, threshold=0.01))
                     if name == "scarp":
-                        z, geodesic = rotation_errors(fix @ out["rotation"][j], records["rotation"][k], two_fold=two_fold)
+                        z, geodesic = rotation_errors(fix @ out["rotation"][j], records["rotation"][k],
+                                                      two_fold=two_fold)
                         translation = (out["translation"][j] @ fix.T + shift) * extent + centre
                         row.update(pose, rotation_deg=z if symmetric else geodesic, z_axis_deg=z,
                                    translation=float(np.linalg.norm(translation - records["translation"][k]) / s))

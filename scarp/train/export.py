@@ -44,7 +44,7 @@ def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.Pa
     for summary in (evaluation, *more):
         if summary.get("category") != category:
             raise ScarpError(f"an evaluation is of {summary.get('category')!r}, but the run is {category!r}")
-    rows = [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines() if line.strip()]
+    rows = _log_rows(folder)
     target = Path(out)
     target.mkdir(parents=True, exist_ok=True)
     destination = target / f"{category}.safetensors"
@@ -52,13 +52,21 @@ def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.Pa
     atomic_write(destination, lambda stream: stream.write(_weights_bytes(weights, float16)))
     card = dict(
         category=category, kind=saved["kind"], scarp=__version__, weights=destination.name,
-        sha256=sha256_of(destination), dtype="float16" if float16 else "float32", parameters=saved["parameters"], config=saved["model"],
+        sha256=sha256_of(destination), dtype="float16" if float16 else "float32", parameters=saved["parameters"],
+        config=saved["model"],
         symmetry=saved["symmetry"], data=dict(recipe=saved["data_recipe"]),
         training=dict(options=saved["options"], init=saved.get("init"), steps=rows[-1]["step"],
                       minutes=max(row.get("minutes", 0.0) for row in rows)),
         evaluation=evaluation, evaluations=[evaluation, *more],
     )
-    path = target / f"{category}.json"
+    return _write_card(target / f"{category}.json", card)
+
+
+def _log_rows(folder: Path) -> list[dict]:
+    return [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines() if line.strip()]
+
+
+def _write_card(path: Path, card: dict) -> Path:
     atomic_write(path, lambda stream: stream.write(json.dumps(card, indent=2).encode()))
     return path
 
@@ -80,7 +88,7 @@ def _export_classifier(folder: Path, saved: dict, evaluations: list[dict], targe
 
     if any("accuracy" not in evaluation for evaluation in evaluations):
         raise ScarpError("a classifier's evaluation is the JSON of `scarp eval-classifier --json`")
-    rows = [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines() if line.strip()]
+    rows = _log_rows(folder)
     target.mkdir(parents=True, exist_ok=True)
     destination = target / f"{CLASSIFIER}.safetensors"
     atomic_write(destination, lambda stream: stream.write((folder / "model.safetensors").read_bytes()))
@@ -90,6 +98,4 @@ def _export_classifier(folder: Path, saved: dict, evaluations: list[dict], targe
                 training=dict(options=saved["options"], epochs=len(rows),
                               best=max(rows, key=lambda row: row["val_accuracy"])),
                 evaluation=evaluations[0], evaluations=evaluations)
-    path = target / f"{CLASSIFIER}.json"
-    atomic_write(path, lambda stream: stream.write(json.dumps(card, indent=2).encode()))
-    return path
+    return _write_card(target / f"{CLASSIFIER}.json", card)

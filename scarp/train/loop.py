@@ -254,21 +254,18 @@ def _initial_weights(source: str):
     """State dict, config, kind and sha256 of ``--init``: a run folder or installed weights."""
     from safetensors.torch import load_file
 
-    from scarp.inference.weights import read_card, sha256_of
+    from scarp.inference.weights import load_run, read_card, sha256_of
     from scarp.model import ScarpConfig
 
     path = Path(source)
     if path.is_dir():
-        if not (path / "config.json").is_file() or not (path / "model.safetensors").is_file():
-            raise ScarpError(f"--init {source}: a run folder needs config.json and model.safetensors")
-        saved = json.loads((path / "config.json").read_text())
-        weights, kind, model = path / "model.safetensors", saved["kind"], saved["model"]
-    else:
-        card = read_card(path)
-        weights, kind, model = Path(card["path"]), card["kind"], card["config"]
+        model, saved = load_run(path)
+        return model.state_dict(), ScarpConfig.from_dict(saved["model"]), saved["kind"], sha256_of(
+            path / "model.safetensors")
+    card = read_card(path)
     # Weights stored as float16 train on in float32.
-    state = {key: value.float() for key, value in load_file(str(weights)).items()}
-    return state, ScarpConfig.from_dict(model), kind, sha256_of(weights)
+    state = {key: value.float() for key, value in load_file(card["path"]).items()}
+    return state, ScarpConfig.from_dict(card["config"]), card["kind"], card["sha256"]
 
 
 def validate(model, split: _Split, count: int) -> dict:
