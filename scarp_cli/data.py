@@ -121,6 +121,56 @@ def data_from_meshes_command(
          ", ".join(f"{k} {v}" for k, v in meta["counts"].items()))
 
 
+@data_app.command("scene")
+@handle_errors
+def data_scene_command(
+    out: Annotated[str, typer.Option("--out", help="Folder to create: scene_NNNN.ply, scene_NNNN.npz (truth), meta.json.")],
+    n: Annotated[int, typer.Option("--n", help="Scenes to draw.")] = 20,
+    seed: Annotated[int, typer.Option("--seed", help="Master seed; scene k is drawn from [seed, k].")] = 0,
+    objects: Annotated[tuple[int, int], typer.Option("--objects", help="Fewest and most objects per scene.")] = (2, 5),
+    lying: Annotated[float, typer.Option("--lying", help="Probability that a bottle or can lies on its side.")] = 0.2,
+    width: Annotated[int, typer.Option("--width", help="Depth image width, pixels.")] = 320,
+    height: Annotated[int, typer.Option("--height", help="Depth image height, pixels.")] = 240,
+    noise: NoiseOpt = 0.002,
+    dropout: DropoutOpt = 0.05,
+    meshes: Annotated[Optional[str], typer.Option("--meshes", help="Draw the objects from the meshes of FOLDER/<category>/ (e.g. ../shared/real_objects) instead of generated shapes.")] = None,
+    y_up: Annotated[Optional[list[str]], typer.Option("--y-up", help="With --meshes: meshes whose file name matches this glob are y-up (repeat for more).")] = None,
+    overwrite: Annotated[bool, typer.Option("--overwrite", help="Write into a non-empty --out.")] = False,
+) -> None:
+    """Generate tabletop scenes: two to five test-split objects of the tabletop categories on a table,
+    seen by one depth camera, in the camera's frame, in metres, with per-object truth."""
+    from scarp.data.scene import SceneConfig, load_library, write_scenes
+
+    config = SceneConfig(objects=objects, lying=lying, width=width, height=height, range_noise=noise,
+                         dropout=dropout).check()
+    library = load_library(meshes, y_up=y_up or ()) if meshes else None
+    with counting_progress("scenes") as progress:
+        task = progress.add_task("scenes", total=n)
+        write_scenes(out=out, n=n, seed=seed, config=config, library=library, overwrite=overwrite,
+                     progress=lambda k: progress.advance(task, k))
+    say(f"wrote {n} scenes to {out}")
+
+
+@data_app.command("scene-pieces")
+@handle_errors
+def data_scene_pieces_command(
+    out: Annotated[str, typer.Option("--out", help="Folder to create: <category>/meta.json and <category>/<split>/inputs-256.npy.")],
+    train: Annotated[int, typer.Option("--train", help="Scenes drawn from the training shapes.")] = 300,
+    val: Annotated[int, typer.Option("--val", help="Scenes drawn from the validation shapes.")] = 40,
+    seed: Annotated[int, typer.Option("--seed", help="Master seed.")] = 1,
+) -> None:
+    """Classifier training data from generated scenes: every piece the scene segmentation finds, and
+    each object's pieces together, as `scarp complete --scene` feeds them to the classifier. Pass the
+    category folders to `scarp train-classifier --data` beside the `scarp data synth` datasets."""
+    from scarp.data.scene import write_scene_pieces
+
+    with counting_progress("scenes") as progress:
+        task = progress.add_task("scenes", total=train + val)
+        counts = write_scene_pieces(out=out, scenes={"train": train, "val": val}, seed=seed,
+                                    progress=lambda k: progress.advance(task, k))
+    say(f"wrote {out}: " + ", ".join(f"{name} {count}" for name, count in counts.items()))
+
+
 @app.command("render")
 @handle_errors
 def render_command(

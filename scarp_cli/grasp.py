@@ -37,18 +37,25 @@ def grasp_command(
     up: Annotated[Optional[str], typer.Option("--up", help="The scene's up direction as x,y,z; grasps from above then score higher.")] = None,
     format: FormatOpt = None,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace an output that exists.")] = False,
+    scene: Annotated[bool, typer.Option("--scene", help="The scan is a tabletop scene (with --complete): grasps on each object's completion, dropped where they hit the table or another object.")] = False,
 ) -> None:
     """Propose parallel-jaw grasps on a scan: 4x4 gripper poses with scores, best first.
 
     \b
     scarp grasp scan.ply --complete          writes scan.grasps.json
     scarp render scan.ply --grasps scan.grasps.json -o grasps.png
+    scarp grasp table.ply --scene --complete grasps for every object on the table
     """
     from scarp.grasp.files import grasp_file
 
     record = grasp_file(input=input, out=out, complete=complete, category=category, weights=weights, count=count,
-                        metres_per_unit=units, up=_vector(up), format=format, overwrite=overwrite)
+                        metres_per_unit=units, up=_vector(up), format=format, overwrite=overwrite, scene=scene)
     where = "stdout" if record["out"] == "-" else record["out"]
+    if scene:
+        dropped = sum(o["dropped"] for o in record["objects"])
+        say(f"{len(record['grasps'])} grasps on {len(record['objects'])} objects ({dropped} dropped: they hit the "
+            f"table or another object): wrote {where}")
+        return
     say(f"{len(record['grasps'])} grasps" + (f" on the {record['category']} completion" if complete else "")
         + f": wrote {where}")
 

@@ -7,6 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from scarp.errors import ScarpError
 from scarp_cli.app import (
     EXIT_BAD_INPUT,
     EXIT_PARTIAL,
@@ -25,6 +26,8 @@ GlobOpt = Annotated[str, typer.Option("--glob", help="Files to take from folder 
 RefineOpt = Annotated[bool, typer.Option("--refine/--no-refine", help="Move the completion rigidly onto the observed points (ICP) and correct the pose with it.")]
 RayOpt = Annotated[Optional[str], typer.Option("--ray", help="Run on Ray: local (start one here), auto (the cluster this node belongs to) or ray://host:port. Needs pip install 'scarp[ray]'.")]
 CleanOpt = Annotated[bool, typer.Option("--clean/--no-clean", help="First remove stray points, a supporting table and loose clusters from each input.")]
+SceneOpt = Annotated[bool, typer.Option("--scene", help="Each input is a tabletop scene: find the table and every object on it, then name, complete and pose each (auto picks among the tabletop categories).")]
+GravityOpt = Annotated[bool, typer.Option("--gravity/--no-gravity", help="With --scene: take the table's normal as the up axis of objects that stand on it (not of those lying down).")]
 
 
 def _finish_batch(summary, what: str) -> None:
@@ -34,6 +37,8 @@ def _finish_batch(summary, what: str) -> None:
         import os
 
         say(f"scarp: wrote {len(summary.written)} files under {os.path.commonpath(summary.written)}")
+    for note in summary.notes:
+        say(f"scarp: {note}")
     for source, message in summary.failures:
         say(f"scarp: failed: {message if message.startswith(source) else source + ': ' + message}")
     say(f"scarp: {summary.done} {what}, {summary.skipped} skipped, {len(summary.failures)} failed")
@@ -59,6 +64,8 @@ def complete_command(
     refine: RefineOpt = True,
     clean: CleanOpt = True,
     ray: RayOpt = None,
+    scene: SceneOpt = False,
+    gravity: GravityOpt = True,
 ) -> None:
     """Complete partial point clouds: the whole object, in the pose and units it was observed in.
 
@@ -66,12 +73,28 @@ def complete_command(
     scarp complete scan.ply                  writes scan.completed.ply
     scarp complete scans/                    writes scans.completed/, mirroring the tree
     cat scan.ply | scarp complete - --format ply > full.ply
+    scarp complete table.ply --scene -o out/ writes out/object_NN.ply and out/scene.json
 
     Failed files are reported and skipped; the exit code is 1 if any failed.
     """
     from scarp.inference.files import complete_files, expand_inputs
 
     total = len(expand_inputs(inputs, glob=glob))
+    if scene:
+        from scarp.scene.files import complete_scenes
+
+        if out is None:
+            raise ScarpError("--scene writes a folder per scene; give it with -o FOLDER")
+        if ray or pose_json or skip_existing or not clean:
+            raise ScarpError("--scene does not take --ray, --pose-json (scene.json has every pose), "
+                             "--skip-existing or --no-clean")
+        with counting_progress("scene") as progress:
+            task = progress.add_task("scene", total=total)
+            summary = complete_scenes(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
+                                      format=format, glob=glob, sample=sample, refine=refine, gravity=gravity,
+                                      overwrite=overwrite, progress=lambda k: progress.advance(task, k))
+        _finish_batch(summary, "scenes completed")
+        return
     with counting_progress("complete") as progress:
         task = progress.add_task("complete", total=total)
         summary = complete_files(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
@@ -94,19 +117,34 @@ def pose_command(
     refine: RefineOpt = True,
     clean: CleanOpt = True,
     ray: RayOpt = None,
+    scene: SceneOpt = False,
+    gravity: GravityOpt = True,
 ) -> None:
-    """Print the pose of each object: rotation, quaternion (w, x, y, z), translation, scale, 4x4 matrix."""
+    """Print the pose of each object: rotation, quaternion (w, x, y, z), translation, scale, 4x4 matrix.
+
+    With --scene, one line per object found on the table, with its id.
+    """
     from scarp.inference.files import Summary, pose_files
 
     summary = Summary()
-    for record in pose_files(inputs=inputs, category=category, weights=weights, glob=glob, format=format,
-                             sample=sample, refine=refine, clean=clean, ray=ray, summary=summary):
+    if scene:
+        from scarp.scene.files import pose_scenes
+
+        if ray or not clean:
+            raise ScarpError("--scene does not take --ray or --no-clean")
+        records = pose_scenes(inputs=inputs, category=category, weights=weights, glob=glob, format=format,
+                              sample=sample, refine=refine, gravity=gravity, summary=summary)
+    else:
+        records = pose_files(inputs=inputs, category=category, weights=weights, glob=glob, format=format,
+                             sample=sample, refine=refine, clean=clean, ray=ray, summary=summary)
+    for record in records:
         if json_out:
             print(json.dumps(record), flush=True)
         else:
             w, x, y, z = record["quaternion"]
             t = record["translation"]
-            print(f"{record['file']}\t{record['category']}\tscore {record['score']:.3f}\tscale {record['scale']:.6g}"
+            which = f"\tobject {record['id']}" if "id" in record else ""
+            print(f"{record['file']}{which}\t{record['category']}\tscore {record['score']:.3f}\tscale {record['scale']:.6g}"
                   f"\tt ({t[0]:.6g}, {t[1]:.6g}, {t[2]:.6g})\tq ({w:.4f}, {x:.4f}, {y:.4f}, {z:.4f})", flush=True)
     _finish_batch(summary, "posed")
 

@@ -35,6 +35,8 @@ def train_command(
     baseline: Annotated[Optional[str], typer.Option("--baseline", help="Train a baseline instead: naive (no pose branch) or multistage (PCA frame).")] = None,
     rotation_head: Annotated[str, typer.Option("--rotation-head", help="SCARP's rotation head, new runs only: axis (l=2 axis line and Gram-Schmidt) or svd (the paper's SVD of three vectors).")] = "axis",
     posed_weight: Annotated[float, typer.Option("--posed-weight", help="SCARP: weight of the end-to-end loss on the output in the observed pose (0: the paper's losses alone).")] = 4.0,
+    features: Annotated[str, typer.Option("--features", help="SCARP, new runs only: the generator's code from both branches, or, to ablate one (Table II), from shape (PointNet++ alone) or pose (the TFN code alone).")] = "both",
+    target: Annotated[str, typer.Option("--target", help="SCARP: full (complete the shape) or partial (auto-encode the view; the ablation w/o SC of Table II).")] = "full",
     init: Annotated[Optional[str], typer.Option("--init", help="Fine-tune: start a new run from these weights of the same kind (a run folder, or weights/<category>.json); their config is kept.")] = None,
 ) -> None:
     """Train SCARP (or a baseline) on a dataset: checkpoints every 2 minutes, resumable, one JSON line per logged step."""
@@ -45,9 +47,9 @@ def train_command(
     from scarp.model import ScarpConfig
     from scarp.train.loop import TrainOptions, train
 
-    config = ScarpConfig(rotation_head=rotation_head)
+    config = ScarpConfig(rotation_head=rotation_head, features=features)
     options = TrainOptions(batch=batch, lr=lr, max_minutes=max_minutes, max_steps=max_steps, seed=seed,
-                           device=device, posed_weight=posed_weight)
+                           device=device, posed_weight=posed_weight, target=target)
     columns = (TextColumn("step {task.completed}"), BarColumn(), TimeElapsedColumn(), TextColumn("{task.description}"))
     with Progress(*columns, console=stderr_console()) as progress:
         task = progress.add_task("", total=max_steps or None)

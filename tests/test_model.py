@@ -49,6 +49,27 @@ def test_equivariance_at_initialisation(head, product):
                         np.random.default_rng(0))
 
 
+@pytest.mark.parametrize("features", ["shape", "pose"])
+def test_ablated_networks_stay_equivariant_and_drop_their_branch(features):
+    torch.manual_seed(0)
+    model = Scarp(dataclasses.replace(SMALL, features=features))
+    _check_equivariance(model, np.random.default_rng(2))
+    assert (model.shape is None) == (features == "pose")
+    width = SMALL.shape_features if features == "shape" else SMALL.code
+    assert model.fusion[0].in_features == width
+    assert count_parameters(model) < count_parameters(Scarp(SMALL))
+
+
+def test_unknown_features_is_a_clear_error():
+    from scarp.errors import ScarpError
+    from scarp.model import build_model
+
+    with pytest.raises(ScarpError, match="features must be one of"):
+        ScarpConfig(features="neither")
+    with pytest.raises(ScarpError, match="ablation of SCARP"):
+        build_model("naive", dataclasses.replace(SMALL, features="pose"))
+
+
 @HEADS
 def test_equivariance_after_training_steps(head):
     torch.manual_seed(1)
@@ -238,3 +259,31 @@ def test_rotation_errors_know_a_two_fold_symmetry():
     assert rotation_errors(turned, truth, two_fold=True)[1] == pytest.approx(0, abs=1e-4)
     tilt = truth @ Rotation.from_euler("x", 10, degrees=True).as_matrix()
     assert rotation_errors(tilt @ HALF_TURN, truth, two_fold=True) == pytest.approx((10, 10), abs=1e-4)
+
+
+def test_auto_encoding_ablation_learns_the_canonical_view(tmp_path):
+    from scarp.data.records import load_split
+    from scarp.data.synth import Recipe, synthesize
+    from scarp.data.views import ViewConfig
+    from scarp.errors import ScarpError
+    from scarp.train.evaluate import evaluate
+    from scarp.train.loop import TrainOptions, _Split, canonical_partial, train
+
+    data = tmp_path / "data"
+    synthesize(recipe=Recipe(category="mug", n=12, view=ViewConfig(n_partial=96, n_full=192)), out=data)
+    records = load_split(data, "train")
+    k = 3
+    naive = np.array([np.linalg.solve(records["rotation"][k], (p - records["translation"][k]) / records["scale"][k])
+                      for p in records["partial"][k].astype(np.float64)])
+    assert np.abs(canonical_partial(records)[k] - naive).max() < 1e-5
+    split = _Split(data, "train", SMALL.input_points, "cpu", target="partial")
+    assert split.full.shape == split.full_observed.shape == records["partial"].shape
+
+    options = TrainOptions(batch=4, max_steps=2, val_samples=4, target="partial")
+    train(data=data, out=tmp_path / "no_sc", options=options, config=SMALL)
+    summary = evaluate(model=tmp_path / "no_sc", data=data, split="train", limit=4, batch=4)
+    assert np.isfinite(summary["scarp"]["canonical_cd_x1e3"])
+    with pytest.raises(ScarpError, match="ablation of SCARP"):
+        train(data=data, out=tmp_path / "naive", kind="naive", options=options, config=SMALL)
+    with pytest.raises(ScarpError, match="--target must be"):
+        train(data=data, out=tmp_path / "bad", options=TrainOptions(target="half"), config=SMALL)

@@ -162,6 +162,17 @@ def _is_support(points: np.ndarray, plane: np.ndarray, inliers: np.ndarray, *, m
     return int((sectors >= 0.02 * far.sum()).sum()) >= 6
 
 
+def cluster_labels(points: np.ndarray, *, radius: float) -> np.ndarray:
+    """Labels (N,) int of the groups of points (N, 3) linked by steps of at most ``radius``."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(points),) * 2)
+    return connected_components(graph, directed=False)[1]
+
+
 def object_cluster(points: np.ndarray, *, radius: float, min_share: float = 0.02) -> np.ndarray:
     """The object's points: the largest group of points linked by steps of at most ``radius``, and
     every other group holding at least ``min_share`` of the points (a handle seen apart from the body).
@@ -172,13 +183,7 @@ def object_cluster(points: np.ndarray, *, radius: float, min_share: float = 0.02
     Returns:
         (N,) bool.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
-
-    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(points),) * 2)
-    _, labels = connected_components(graph, directed=False)
+    labels = cluster_labels(points, radius=radius)
     sizes = np.bincount(labels)
     keep = (sizes == sizes.max()) | (sizes >= min_share * len(points))
     return keep[labels]

@@ -13,9 +13,13 @@ from scarp.errors import ScarpError
 def grasp_file(*, input: str, out: str | None = None, complete: bool = False, category: str = "auto",
                weights: str | None = None, count: int = 30, metres_per_unit: float = 1.0,
                up: tuple[float, float, float] | None = None, format: str | None = None,
-               overwrite: bool = False, seed: int = 0) -> dict:
+               overwrite: bool = False, seed: int = 0, scene: bool = False) -> dict:
     """Propose grasps on a scan (or, with ``complete``, on its completion, as the grasp-error
     protocol does) and write them to ``out`` (default ``<input>.grasps.json``; ``-`` is stdout).
+
+    With ``scene`` (and ``complete``) the scan is a tabletop scene: grasps are proposed on each
+    object's completion and kept where they clear the table and the other objects
+    (:mod:`scarp.scene.grasp`); each grasp then has an ``object`` id, and ``objects`` lists them.
 
     Poses and openings are written in the input's units and frame; ``metres_per_unit`` says how
     long a unit is (0.001 for millimetres), since the gripper is metric.
@@ -36,13 +40,30 @@ def grasp_file(*, input: str, out: str | None = None, complete: bool = False, ca
         out = "-" if input == "-" else str(Path(default_output(item, "grasps", format)).with_suffix(".json"))
     if out != "-" and Path(out).exists() and not overwrite:
         raise ScarpError(f"{out} exists; pass --overwrite to replace it")
+    if scene and not complete:
+        raise ScarpError("--scene proposes grasps on each object's completion; add --complete")
     cloud = read_points(input, format=format if input == "-" else None).points.astype(np.float64)
     record: dict = dict(file=input, metres_per_unit=metres_per_unit, completed=complete, category=None)
-    if complete:
+    if scene:
+        record.update(_scene_grasps(cloud, category=category, weights=weights, count=count,
+                                    metres_per_unit=metres_per_unit, seed=seed))
+    elif complete:
         completion = best_completions(completers(category=category, weights=weights), [cloud])[0]
         cloud = completion.points
         record["category"] = completion.category
-    grasps = propose_grasps(cloud * metres_per_unit, count=count, up=up, seed=seed)
+    if not scene:
+        record["grasps"] = _in_units(propose_grasps(cloud * metres_per_unit, count=count, up=up, seed=seed),
+                                     metres_per_unit)
+    text = json.dumps(record, indent=2) + "\n"
+    if out == "-":
+        print(text, end="")
+    else:
+        atomic_write(out, lambda stream: stream.write(text.encode()))
+    return dict(record, out=out)
+
+
+def _in_units(grasps, metres_per_unit: float) -> list[dict]:
+    """The records of :class:`~scarp.grasp.proposer.Grasps` (metres) in the input's units."""
     records = grasps.to_records()
     for grasp in records:
         matrix = np.array(grasp["matrix"])
@@ -50,13 +71,23 @@ def grasp_file(*, input: str, out: str | None = None, complete: bool = False, ca
         grasp["matrix"] = matrix.tolist()
         grasp["opening"] /= metres_per_unit
         grasp["contacts"] = (np.array(grasp["contacts"]) / metres_per_unit).tolist()
-    record["grasps"] = records
-    text = json.dumps(record, indent=2) + "\n"
-    if out == "-":
-        print(text, end="")
-    else:
-        atomic_write(out, lambda stream: stream.write(text.encode()))
-    return dict(record, out=out)
+    return records
+
+
+def _scene_grasps(cloud: np.ndarray, *, category: str, weights: str | None, count: int, metres_per_unit: float,
+                  seed: int) -> dict:
+    from scarp.scene.complete import complete_scene
+    from scarp.scene.files import scene_models
+    from scarp.scene.grasp import scene_grasps
+
+    result = complete_scene(cloud, scene_models(category=category, weights=weights))
+    per_object = scene_grasps(cloud, result, metres_per_unit=metres_per_unit, count=count, seed=seed)
+    grasps = [dict(g, object=o["id"]) for o in per_object for g in _in_units(o["grasps"], metres_per_unit)]
+    grasps.sort(key=lambda g: -g["score"])
+    objects = [dict(id=o["id"], category=o["category"], grasps=len(o["grasps"]), dropped=o["dropped"])
+               for o in per_object]
+    plane = None if result.plane is None else result.plane.tolist()
+    return dict(scene=True, plane=plane, objects=objects, grasps=grasps)
 
 
 def read_grasps(path: str) -> tuple[list[np.ndarray], float]:

@@ -58,12 +58,14 @@ def default_output(item: Item, tag: str, format: str | None) -> str:
 
 @dataclass
 class Summary:
-    """What a batch did: counts, the outputs written and the failures, each ``(file, message)``."""
+    """What a batch did: counts, the outputs written, the failures, each ``(file, message)``, and
+    notes for the user about items that succeeded."""
 
     done: int = 0
     skipped: int = 0
     failures: list[tuple[str, str]] = field(default_factory=list)
     written: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
 
 
 def expand_inputs(inputs: Sequence[str], *, glob: str = "*") -> list[Item]:
@@ -87,10 +89,12 @@ def expand_inputs(inputs: Sequence[str], *, glob: str = "*") -> list[Item]:
     return items
 
 
-def completers(*, category: str, weights: str | None, refine: bool = True, clean: bool = True) -> list[Completer]:
+def completers(*, category: str, weights: str | None, refine: bool = True, clean: bool = True,
+               among: Sequence[str] | None = None) -> list[Completer]:
     """The models to run: ``weights`` if given; for ``auto`` the installed classifier in front of
     the installed models (:class:`~scarp.inference.classify.AutoCompleter`), or without a classifier
-    every installed model; else the category's. ``refine`` and ``clean`` as in :class:`Completer`."""
+    every installed model, only those of the categories ``among`` when given; else the category's.
+    ``refine`` and ``clean`` as in :class:`Completer`."""
     from scarp.inference.weights import installed_models
 
     options = dict(refine=refine, clean=clean)
@@ -98,10 +102,11 @@ def completers(*, category: str, weights: str | None, refine: bool = True, clean
         return [Completer.load(weights, **options)]
     if category == "auto":
         every = installed_models(kind=None)
-        cards = [card for card in every if card.get("kind") == "scarp"]
+        cards = [card for card in every if card.get("kind") == "scarp" and (among is None or card["category"] in among)]
         classifiers = [card for card in every if card.get("kind") == "classifier"]
         if not cards:
-            raise ScarpError("--category auto: no models are installed (see `scarp models`)")
+            raise ScarpError("--category auto: no models are installed (see `scarp models`)"
+                             + (f" among {', '.join(among)}" if among else ""))
         if classifiers and len(cards) > 1:
             from scarp.inference.classify import AutoCompleter, Classifier
 

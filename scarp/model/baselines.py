@@ -15,6 +15,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from scarp.errors import ScarpError
 from scarp.model.network import ScarpConfig, shape_parts
 from scarp.model.ops import normalise
 
@@ -78,6 +79,8 @@ def build_model(kind: str, config: ScarpConfig) -> nn.Module:
 
     if kind == "scarp":
         return Scarp(config)
+    if config.features != "both":
+        raise ScarpError(f"features={config.features!r} is an ablation of SCARP; the baselines have no pose branch")
     if kind == "naive":
         return ShapeOnly(config, "observed")
     if kind == "multistage":

@@ -17,6 +17,9 @@ from scarp.model.pose import PoseEncoder, rotation_from_axes, rotation_from_fram
 from scarp.model.treegcn import TreeGCN
 
 
+FEATURES = ("both", "shape", "pose")
+
+
 @dataclass(frozen=True)
 class ScarpConfig:
     """Sizes of the network; ``docs/model.md`` says why these.
@@ -33,6 +36,9 @@ class ScarpConfig:
         rotation_head: ``axis`` (l = 2 axis line, Gram-Schmidt) or ``svd`` (the paper's).
         product: tensor product of the pose convolutions, ``channelwise`` or
             ``full`` (that of models trained before it existed, whose configs lack the key).
+        features: what the generator's code is made of: ``both`` (the paper's fusion of the
+            TFN code and the PointNet++ features), or, for the ablation of Table II, ``shape``
+            (PointNet++ alone, "w/o F_X") or ``pose`` (the TFN code alone, "w/o p").
     """
 
     input_points: int = 256
@@ -46,12 +52,15 @@ class ScarpConfig:
     generator_degrees: tuple[int, ...] = (2, 2, 2, 2, 2, 4, 8)
     rotation_head: str = "axis"
     product: str = "channelwise"
+    features: str = "both"
 
     def __post_init__(self):
         if self.rotation_head not in ("axis", "svd"):
             raise ScarpError(f"rotation head must be 'axis' or 'svd', not {self.rotation_head!r}")
         if self.product not in ("channelwise", "full"):
             raise ScarpError(f"product must be 'channelwise' or 'full', not {self.product!r}")
+        if self.features not in FEATURES:
+            raise ScarpError(f"features must be one of {', '.join(FEATURES)}, not {self.features!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -62,12 +71,17 @@ class ScarpConfig:
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
 
 
-def shape_parts(config: ScarpConfig, code: int) -> tuple[PointNet2, nn.Sequential, TreeGCN]:
-    """PointNet++, the fusion MLP (its input: the PointNet++ features and ``code`` more) and the generator."""
-    shape = PointNet2(config.shape_features, config.pointnet_width, (config.input_points // 2, config.input_points // 8))
+def shape_parts(config: ScarpConfig, code: int) -> tuple[PointNet2 | None, nn.Sequential, TreeGCN]:
+    """PointNet++ (None when ``config.features`` is ``pose``), the fusion MLP (its input: the
+    PointNet++ features and ``code`` more) and the generator."""
+    shape, features = None, code
+    if config.features != "pose":
+        shape = PointNet2(config.shape_features, config.pointnet_width,
+                          (config.input_points // 2, config.input_points // 8))
+        features += config.shape_features
     width = config.generator_features[0]
     # Non-linear fusion, as the paper describes (the original code's was linear).
-    fusion = nn.Sequential(nn.Linear(config.shape_features + code, 2 * width), nn.ReLU(), nn.Linear(2 * width, width))
+    fusion = nn.Sequential(nn.Linear(features, 2 * width), nn.ReLU(), nn.Linear(2 * width, width))
     return shape, fusion, TreeGCN(config.generator_features, config.generator_degrees)
 
 
@@ -83,7 +97,7 @@ class Scarp(nn.Module):
         self.config = config
         self.pose = PoseEncoder(config.pose_widths, config.pose_levels, config.neighbours, config.code,
                                 head=config.rotation_head, product=config.product)
-        self.shape, self.fusion, self.generator = shape_parts(config, config.code)
+        self.shape, self.fusion, self.generator = shape_parts(config, 0 if config.features == "shape" else config.code)
 
     @property
     def output_points(self) -> int:
@@ -111,7 +125,10 @@ class Scarp(nn.Module):
         # The shape branch sees the input in the predicted canonical frame: q = (x - c) R′ / e.
         local = (points - pose["centre"][:, None]) / extent[:, None, None]
         canonical_input = local @ rotation.detach()
-        code = self.fusion(torch.cat([self.shape(canonical_input), pose["code"]], dim=-1))
+        parts = [] if self.shape is None else [self.shape(canonical_input)]
+        if self.config.features != "shape":
+            parts.append(pose["code"])
+        code = self.fusion(torch.cat(parts, dim=-1))
         # Canonical shapes have unit max radius, so every coordinate lies in [-1, 1].
         canonical = torch.tanh(self.generator(code))
         output = scale[:, None, None] * canonical @ rotation.transpose(1, 2) + translation[:, None]

@@ -55,10 +55,10 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
     """Train a :class:`~scarp.model.classifier.CategoryClassifier` on several datasets.
 
     Args:
-        data: dataset folders, one per category, each with train and val splits.
+        data: dataset folders, one or more per category, each with train and val splits.
         out: run folder to create (must be empty or absent).
         epochs, max_minutes: stop after whichever comes first.
-        per_category: training views drawn of each category (0: all), so that no category dominates.
+        per_category: training views drawn of each dataset (0: all), so that no category dominates.
         batch, lr, seed: mini-batch size, Adam learning rate, seed of the draws and the initialisation.
         progress: called with (epoch, row) after every epoch.
 
@@ -71,9 +71,10 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
     from scarp.data.records import read_meta
     from scarp.model.classifier import CategoryClassifier, ClassifierConfig
 
-    categories = [read_meta(folder)["category"] for folder in data]
-    if len(set(categories)) != len(categories) or len(categories) < 2:
-        raise ScarpError(f"--data needs one dataset per category, two or more; got {', '.join(categories)}")
+    # A category may have several datasets (views of single objects, pieces of scenes).
+    categories = list(dict.fromkeys(read_meta(folder)["category"] for folder in data))
+    if len(categories) < 2:
+        raise ScarpError(f"--data needs datasets of two categories or more; got {', '.join(categories)}")
     run = Path(out)
     if run.exists() and any(run.iterdir()):
         raise ScarpError(f"{out}: is not empty; choose a new run folder")

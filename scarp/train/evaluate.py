@@ -6,6 +6,8 @@ canonical scale of the conventions):
 * ``cd_x1e3``: CD-L2 x 10³ between the output and the full shape, both in the observed pose;
 * ``fscore``: F-score@0.01 between the same two;
 * ``emd_x1e2``: exact EMD x 10² between the canonical X′ and the truth X (X resampled to |X′| points);
+* ``canonical_cd_x1e3``: CD-L2 x 10³ between X′ and what the run learnt to output in the canonical
+  frame: X, or the canonical view X_p for a run trained with ``--target partial`` (Table II, "w/o SC");
 * ``rotation_deg``: z-axis angle for categories with continuous symmetry, geodesic angle otherwise
   (to the nearer of the two equivalent poses for basket's 2-fold symmetry about z);
   ``z_axis_deg`` is reported for every category;
@@ -40,7 +42,7 @@ import numpy as np
 
 from scarp.errors import ScarpError
 
-METRICS = ("cd_x1e3", "fscore", "emd_x1e2", "rotation_deg", "z_axis_deg", "translation", "scale")
+METRICS = ("cd_x1e3", "fscore", "emd_x1e2", "canonical_cd_x1e3", "rotation_deg", "z_axis_deg", "translation", "scale")
 CORRUPTIONS = ("none", "outliers", "table")
 
 
@@ -86,6 +88,7 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
     from scarp.inference.completer import prepare_input, training_view_points
     from scarp.inference.weights import load_run
     from scarp.metrics import chamfer_distance, earth_movers_distance, fscore
+    from scarp.train.loop import canonical_partial
 
     if corrupt not in CORRUPTIONS:
         raise ScarpError(f"--corrupt must be one of {', '.join(CORRUPTIONS)}, not {corrupt!r}")
@@ -104,6 +107,7 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
         if saved["category"] != meta["category"]:
             raise ScarpError(f"{folder} was trained on {saved['category']}, but {data} holds {meta['category']}")
     network = networks["scarp"]
+    learnt = canonical_partial(records) if configs["scarp"]["options"].get("target") == "partial" else records["full"]
     view_points = training_view_points(configs["scarp"])
     symmetric, two_fold = meta["symmetry"] == "continuous-z", meta["symmetry"] == "2-fold-z"
     frame_free = meta["symmetry"] != "none" or not flips
@@ -128,6 +132,7 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
             truth = records["full_observed"][k].astype(np.float64) / s
             canonical_truth = records["full"][k][rng.permutation(records["full"].shape[1])[: out["canonical"].shape[1]]]
             pose = dict(emd_x1e2=1e2 * earth_movers_distance(out["canonical"][j], canonical_truth).value,
+                        canonical_cd_x1e3=1e3 * chamfer_distance(out["canonical"][j], learnt[k].astype(np.float64)),
                         scale=float(abs(out["scale"][j] * extent - s) / s))
             observed = prepared[j].local.astype(np.float64)
             for name in learned:

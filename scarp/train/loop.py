@@ -34,6 +34,9 @@ class TrainOptions:
         seed: seed of initialisation and batch order.
         device: ``cpu`` or ``cuda``.
         posed_weight: weight of SCARP's end-to-end loss on its output in the observed pose.
+        target: what the generator learns to output: ``full`` (shape completion) or ``partial``
+            (the ablation "w/o SC" of Table II: auto-encode the observed points, while the pose
+            heads keep their own losses).
     """
 
     batch: int = 16
@@ -47,6 +50,7 @@ class TrainOptions:
     seed: int = 0
     device: str = "cpu"
     posed_weight: float = 4.0
+    target: str = "full"
 
 
 def _prepared_view(args) -> np.ndarray:
@@ -87,8 +91,14 @@ def cached_network_inputs(folder: str | os.PathLike, split: str, count: int, *, 
     return inputs
 
 
+def canonical_partial(records: dict) -> np.ndarray:
+    """The views of ``records`` in the canonical frame: ``(partial − t) R / s``, (S, P, 3) float32."""
+    shifted = records["partial"].astype(np.float64) - records["translation"][:, None]
+    return (shifted @ records["rotation"] / records["scale"][:, None, None]).astype(np.float32)
+
+
 class _Split:
-    def __init__(self, folder: str, split: str, input_points: int, device):
+    def __init__(self, folder: str, split: str, input_points: int, device, target: str = "full"):
         import torch
 
         from scarp.data.records import load_split
@@ -97,8 +107,13 @@ class _Split:
         self.size = len(data["scale"])
         inputs = cached_network_inputs(folder, split, input_points, workers=len(os.sched_getaffinity(0)))
         self.inputs = torch.from_numpy(inputs).to(device)
-        self.full = torch.from_numpy(data["full"]).to(device)
-        self.full_observed = torch.from_numpy(data["full_observed"]).to(device)
+        # "full" and "full_observed" are what the generator learns, whatever the target.
+        if target == "partial":
+            self.full = torch.from_numpy(canonical_partial(data)).to(device)
+            self.full_observed = torch.from_numpy(data["partial"]).to(device)
+        else:
+            self.full = torch.from_numpy(data["full"]).to(device)
+            self.full_observed = torch.from_numpy(data["full_observed"]).to(device)
         self.rotation = torch.from_numpy(data["rotation"]).float().to(device)
         self.translation = torch.from_numpy(data["translation"]).float().to(device)
         self.scale = torch.from_numpy(data["scale"]).float().to(device)
@@ -148,6 +163,10 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         raise ScarpError("--device cuda: no CUDA device is available to torch here")
     if options.batch < 1 or options.lr <= 0 or options.max_minutes <= 0:
         raise ScarpError("--batch, --lr and --max-minutes must be positive")
+    if options.target not in ("full", "partial"):
+        raise ScarpError(f"--target must be full or partial, not {options.target!r}")
+    if options.target != "full" and kind != "scarp":
+        raise ScarpError("--target partial is an ablation of SCARP; train the baselines on the full shapes")
     if options.posed_weight < 0:
         raise ScarpError(f"--posed-weight must be >= 0, not {options.posed_weight}")
     run = Path(out)
@@ -161,7 +180,7 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         config = ScarpConfig.from_dict(saved["model"])
         kind = saved["kind"]
         # Runs from before the posed loss existed resume without it.
-        options = TrainOptions(**{"posed_weight": 0.0, **saved["options"], "max_minutes": options.max_minutes,
+        options = TrainOptions(**{"posed_weight": 0.0, "target": "full", **saved["options"], "max_minutes": options.max_minutes,
                                   "max_steps": options.max_steps, "device": options.device})
     else:
         if run.exists() and any(run.iterdir()):
@@ -195,8 +214,8 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
             kind=kind, model=config.to_dict(), options=options.__dict__, data=str(data), data_recipe=meta["recipe"],
             category=meta["category"], symmetry=meta["symmetry"], parameters=count_parameters(model)), indent=2))
     symmetric = meta["symmetry"] == "continuous-z"
-    train_split = _Split(data, "train", config.input_points, device)
-    val_split = _Split(data, "val", config.input_points, device)
+    train_split = _Split(data, "train", config.input_points, device, options.target)
+    val_split = _Split(data, "val", config.input_points, device, options.target)
     log = open(run / "log.jsonl", "a")
     start = last_checkpoint = time.monotonic()
     metrics: dict = {}

@@ -1,0 +1,120 @@
+"""Every object of a tabletop scene: found, joined from its pieces, named, completed and posed.
+
+:func:`complete_scene` runs :func:`~scarp.scene.segment.segment_scene`,
+completes every piece in one batch, then joins pieces with the shape prior.
+One object often comes in pieces: the two sides of an object another one
+hides in part, a mug's handle seen apart from its body. Two pieces near each
+other (``reach`` point spacings) are completed as one; where that one
+completion explains their points nearly as well as their own two do
+(``join``), they are one object. Two objects do not fit one shape, so the
+joint completion explains much less of them. Nearest pairs go first, until
+no pair joins. Where the scene has a table, tabletop categories then get
+the gravity prior of :mod:`scarp.scene.gravity`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from scarp.inference.completer import Completion, explained_fraction
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """One object of a scene.
+
+    Attributes:
+        indices: (K,) int, the scene points it was completed from.
+        completion: its :class:`~scarp.inference.completer.Completion`, in the scene's frame and units.
+        upright: the gravity prior gave its pose.
+    """
+
+    indices: np.ndarray
+    completion: Completion
+    upright: bool = False
+
+
+@dataclass(frozen=True)
+class SceneResult:
+    """What :func:`complete_scene` found.
+
+    Attributes:
+        plane: (4,) ``(n, d)``, ``x · n + d = 0``, ``n`` up; None without a table.
+        objects: the :class:`SceneObject` list, largest first.
+        dropped: ``{"points", "reason"}`` per cluster left out.
+    """
+
+    plane: np.ndarray | None
+    objects: list[SceneObject] = field(default_factory=list)
+    dropped: list[dict] = field(default_factory=list)
+
+
+def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True, join: float = 0.8,
+                   reach: float = 20.0, seed: int = 0, min_points: int = 64) -> SceneResult:
+    """Segment a scene and complete each object.
+
+    Args:
+        points: (N, 3) the scene, any units and frame.
+        models: what :func:`scarp.inference.files.completers` returns.
+        gravity: use the table's normal as the up axis of tabletop objects where it explains them.
+        join, reach: two pieces less than ``reach`` point spacings apart are one object when one
+            completion of both explains at least ``join`` times the share of their points that
+            their own completions explain.
+        seed, min_points: as in :func:`~scarp.scene.segment.segment_scene`.
+    """
+    from scarp.data.shapes import CATEGORIES
+    from scarp.inference.files import best_completions
+    from scarp.scene.gravity import with_gravity
+    from scarp.scene.segment import segment_scene
+
+    points = np.asarray(points, dtype=np.float64)
+    segmentation = segment_scene(points, seed=seed, min_points=min_points)
+    pieces = list(segmentation.objects)
+    if not pieces:
+        return SceneResult(segmentation.plane, [], segmentation.dropped)
+    completions = best_completions(models, [points[p] for p in pieces])
+    objects = _join_pieces(points, pieces, completions, models, reach=reach * segmentation.spacing, join=join)
+    result = []
+    for indices, completion in objects:
+        stood = False
+        kind = CATEGORIES[completion.category].kind if completion.category in CATEGORIES else None
+        if gravity and segmentation.plane is not None and kind == "tabletop":
+            completion, stood = with_gravity(completion, segmentation.plane, points[indices][completion.kept])
+        result.append(SceneObject(indices, completion, stood))
+    result.sort(key=lambda o: len(o.indices), reverse=True)
+    return SceneResult(segmentation.plane, result, segmentation.dropped)
+
+
+def _join_pieces(points: np.ndarray, pieces: list[np.ndarray], completions: list[Completion], models: Sequence, *,
+                 reach: float, join: float) -> list[tuple[np.ndarray, Completion]]:
+    """Pieces joined, nearest pairs first, while one completion explains a pair as well as its two do."""
+    from scipy.spatial import cKDTree
+
+    from scarp.inference.files import best_completions
+
+    groups = list(zip(pieces, completions))
+    rejected: set[tuple[int, ...]] = set()
+    while True:
+        trees = [cKDTree(points[g]) for g, _ in groups]
+        pairs = []
+        for i in range(len(groups)):
+            for j in range(i + 1, len(groups)):
+                key = (int(groups[i][0][0]), len(groups[i][0]), int(groups[j][0][0]), len(groups[j][0]))
+                if key not in rejected:
+                    gap = float(trees[i].query(points[groups[j][0]], k=1)[0].min())
+                    if gap <= reach:
+                        pairs.append((gap, i, j, key))
+        for _, i, j, key in sorted(pairs):
+            (a, first), (b, second) = groups[i], groups[j]
+            union = np.sort(np.concatenate([a, b]))
+            both = best_completions(models, [points[union]])[0]
+            if both.score >= join * (len(a) * first.score + len(b) * second.score) / len(union):
+                groups[i] = (union, both)
+                del groups[j]
+                break
+            rejected.add(key)
+        else:
+            return groups

@@ -1,0 +1,92 @@
+"""Scene completion scored against the truth of ``scarp data scene``.
+
+Each true object is matched to the found object holding most of its
+points. A true object nobody holds is missed; a found object matched to no
+true object (a second piece of one, or a piece of table) is spurious. For a
+matched object: whether its category is right, and the CD-L2 x 10³ (both
+clouds divided by the true scale, as in the conventions) of its completion
+and of its observed points against its full truth.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from scarp.errors import ScarpError
+
+
+def match_objects(labels: np.ndarray, found: Sequence[np.ndarray], count: int) -> dict[int, int]:
+    """True object k -> the index of the found object holding most of its points.
+
+    Args:
+        labels: (N,) int, the true label of each scene point (-1 the table).
+        found: per found object, (K_i,) indices of its points.
+        count: true objects.
+    """
+    overlap = np.zeros((count, len(found)), dtype=np.int64)
+    for j, indices in enumerate(found):
+        hits = labels[indices]
+        overlap[:, j] = np.bincount(hits[hits >= 0], minlength=count)[:count]
+    matches: dict[int, int] = {}
+    for k in np.argsort(-overlap.max(axis=1, initial=0)):
+        free = [j for j in np.argsort(-overlap[k]) if overlap[k, j] > 0 and j not in matches.values()]
+        if free:
+            matches[int(k)] = int(free[0])
+    return matches
+
+
+def evaluate_scenes(*, folder: str | os.PathLike, models: Sequence, limit: int = 0, gravity: bool = True,
+                    progress: Callable[[int], None] | None = None) -> dict:
+    """Complete every scene of a ``scarp data scene`` folder and score it (module docstring).
+
+    Returns:
+        ``scenes``, ``objects``, ``found`` and ``spurious`` (shares of the true and of the found
+        objects), ``category_accuracy``, ``cd_x1e3`` and ``observed_cd_x1e3`` (means over the
+        matched objects), ``cd_ratio`` (their ratio), ``seconds_per_scene`` and ``per_category``.
+    """
+    from scarp.data.scene import load_scene
+    from scarp.metrics import chamfer_distance
+    from scarp.scene.complete import complete_scene
+
+    paths = sorted(Path(folder).glob("scene_*.npz"))
+    if not paths:
+        raise ScarpError(f"{folder}: holds no scene_*.npz; make scenes with `scarp data scene`")
+    paths = paths[:limit] if limit else paths
+    rows, truths, found_count, seconds = [], 0, 0, []
+    for path in paths:
+        scene = load_scene(path)
+        start = time.perf_counter()
+        result = complete_scene(scene.points, models, gravity=gravity)
+        seconds.append(time.perf_counter() - start)
+        matches = match_objects(scene.labels, [o.indices for o in result.objects], len(scene.objects))
+        truths += len(scene.objects)
+        found_count += len(result.objects)
+        for k, j in matches.items():
+            truth, found = scene.objects[k], result.objects[j]
+            s = truth["scale"]
+            full = np.asarray(truth["full"], dtype=np.float64) / s
+            rows.append(dict(category=truth["category"], right=found.completion.category == truth["category"],
+                             cd=1e3 * chamfer_distance(found.completion.points / s, full),
+                             observed=1e3 * chamfer_distance(scene.points[found.indices].astype(np.float64) / s, full),
+                             upright=found.upright))
+        if progress:
+            progress(1)
+
+    def summary(selected: list[dict]) -> dict:
+        cd, observed = np.mean([r["cd"] for r in selected]), np.mean([r["observed"] for r in selected])
+        return dict(matched=len(selected), category_accuracy=float(np.mean([r["right"] for r in selected])),
+                    cd_x1e3=float(cd), observed_cd_x1e3=float(observed), cd_ratio=float(cd / observed),
+                    upright=float(np.mean([r["upright"] for r in selected])))
+
+    if not rows:
+        raise ScarpError(f"{folder}: no object was found in any scene")
+    return dict(scenes=len(paths), objects=truths, found=len(rows) / truths,
+                spurious=(found_count - len(rows)) / max(found_count, 1), gravity=gravity,
+                seconds_per_scene=float(np.mean(seconds)), **summary(rows),
+                per_category={c: summary([r for r in rows if r["category"] == c])
+                              for c in sorted({r["category"] for r in rows})})

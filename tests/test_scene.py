@@ -1,0 +1,219 @@
+"""Tabletop scenes: the generator, segmentation, the gravity prior, scene completion and its CLI."""
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import run_scarp
+
+pytest.importorskip("torch")
+
+from scarp.data.scene import SceneConfig, load_scene, make_scene, write_scenes  # noqa: E402
+from scarp.errors import ScarpError  # noqa: E402
+from scarp.grasp.gripper import PANDA  # noqa: E402
+from scarp.scene.evaluate import match_objects  # noqa: E402
+from scarp.scene.gravity import least_rotation, upright  # noqa: E402
+from scarp.scene.segment import heights, segment_scene  # noqa: E402
+
+SMALL = SceneConfig(objects=(3, 3), width=200, height=150)
+# Scene 0 of SMALL is one whose three objects the shipped models name right; on generated scenes as a
+# whole they name about 69 % right (docs/scenes.md).
+NAMED = 0
+
+
+def _table(rng, n=20000, size=0.5):
+    xy = rng.uniform(-size, size, size=(n, 2))
+    return np.column_stack([xy, rng.normal(scale=0.0005, size=n)])
+
+
+def test_generated_scenes_are_reproducible_and_consistent(tmp_path):
+    a, b = make_scene(3, SMALL), make_scene(3, SMALL)
+    assert np.array_equal(a.points, b.points) and len(a.objects) == 3
+    # The truth is in the camera's frame: the table top's points lie on the plane (its edge below), the
+    # objects above it.
+    table = heights(a.points[a.labels == -1].astype(np.float64), a.plane)
+    assert np.mean(np.abs(table) < 0.01) > 0.95 and table.min() > -SMALL.table[2] - 0.01
+    for k, o in enumerate(a.objects):
+        above = heights(o["full"].astype(np.float64), a.plane)
+        assert above.min() > -1e-3 and np.isclose(np.linalg.det(o["rotation"]), 1)
+        seen = a.points[a.labels == k].astype(np.float64)
+        assert len(seen) and np.linalg.norm(seen.mean(axis=0) - o["translation"]) < 2 * o["scale"]
+    write_scenes(out=tmp_path / "s", n=2, seed=0, config=SMALL)
+    again = load_scene(tmp_path / "s" / "scene_0001.npz")
+    assert again.points.shape[1] == 3 and len(again.objects) == 3
+    with pytest.raises(ScarpError, match="not empty"):
+        write_scenes(out=tmp_path / "s", n=1, config=SMALL)
+    with pytest.raises(ScarpError, match="scene categories"):
+        SceneConfig(categories=("plane",)).check()
+
+
+def test_segmentation_finds_the_table_and_pure_objects():
+    scene = make_scene(2, SMALL)
+    result = segment_scene(scene.points)
+    angle = np.degrees(np.arccos(min(1.0, abs(result.plane[:3] @ scene.plane[:3]))))
+    assert angle < 1.0 and result.plane[:3] @ scene.plane[:3] > 0
+    assert result.objects
+    for indices in result.objects:
+        labels = scene.labels[indices]
+        assert np.bincount(labels + 1).max() / len(labels) > 0.95
+    # Units do not matter: the same scene in millimetres splits the same way.
+    scaled = segment_scene(1000 * scene.points.astype(np.float64))
+    assert [len(o) for o in scaled.objects] == [len(o) for o in result.objects]
+
+
+def test_empty_table_no_table_and_bad_scenes(rng):
+    empty = segment_scene(_table(rng))
+    assert empty.plane is not None and empty.objects == []
+    ball = rng.normal(size=(3000, 3))
+    ball /= np.linalg.norm(ball, axis=1, keepdims=True)
+    alone = segment_scene(ball)
+    assert alone.plane is None and len(alone.objects) == 1 and len(alone.objects[0]) > 0.9 * len(ball)
+    with pytest.raises(ScarpError, match="at least 64"):
+        segment_scene(ball[:10])
+    with pytest.raises(ScarpError, match="NaN"):
+        segment_scene(np.vstack([ball, [[np.nan, 0, 0]]]))
+
+
+def test_sheets_and_crumbs_are_dropped(rng):
+    table = _table(rng)
+    sheet = np.column_stack([rng.uniform(0, 0.1, (500, 2)), np.full(500, 0.003)])
+    crumb = rng.normal(scale=0.002, size=(20, 3)) + [0.3, 0.3, 0.05]
+    result = segment_scene(np.vstack([table, sheet, crumb]))
+    assert result.objects == []
+    assert {d["reason"].split(":")[0] for d in result.dropped} <= {"too flat", "too small"}
+
+
+def test_least_rotation_matches_scipy(rng):
+    from scipy.spatial.transform import Rotation
+
+    for _ in range(5):
+        a, b = rng.normal(size=(2, 3))
+        a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+        mine = least_rotation(a, b)
+        assert np.allclose(mine @ a, b, atol=1e-12) and np.isclose(np.linalg.det(mine), 1)
+        reference = Rotation.align_vectors([b], [a])[0].as_matrix()
+        assert np.allclose(mine, reference, atol=1e-9)
+    flipped = least_rotation(np.array([0.0, 0, 1]), np.array([0.0, 0, -1]))
+    assert np.allclose(flipped @ [0, 0, 1], [0, 0, -1]) and np.isclose(np.linalg.det(flipped), 1)
+
+
+def test_upright_turns_about_the_normal_only_and_is_equivariant(rng):
+    from scipy.spatial.transform import Rotation
+
+    from scarp.inference.completer import Completion
+
+    canonical = rng.normal(size=(400, 3)) * [0.3, 0.3, 1.0]
+    tilt = Rotation.from_rotvec([0.3, 0.1, 0.0]).as_matrix()
+    plane = np.array([0.0, 0.0, 1.0, 0.0])
+
+    def completion(turn, shift):
+        rotation = turn @ tilt
+        points = 2.0 * canonical @ rotation.T + shift
+        return Completion(points=points, canonical=canonical, rotation=rotation, translation=shift, scale=2.0,
+                          category="can", score=0.0, kept=np.ones(len(points), bool))
+
+    observed = 2.0 * canonical[canonical[:, 0] > 0] + [0.1, 0.0, 2.0]
+    stood = upright(completion(np.eye(3), np.array([0.0, 0.0, 2.0])), plane, observed)
+    assert np.allclose(stood.rotation[:, 2], [0, 0, 1], atol=1e-9)
+    assert np.allclose(stood.points, 2.0 * canonical @ stood.rotation.T + stood.translation, atol=1e-9)
+    # Turn and move the whole world: the upright completion turns and moves with it.
+    turn = Rotation.random(random_state=3).as_matrix()
+    shift = np.array([0.5, -1.0, 3.0])
+    moved_plane = np.append(turn @ plane[:3], -(turn @ plane[:3]) @ shift)
+    moved = upright(completion(turn, np.array([0.0, 0.0, 2.0]) @ turn.T + shift), moved_plane,
+                    observed @ turn.T + shift)
+    assert np.abs(moved.points - (stood.points @ turn.T + shift)).max() < 1e-6
+    assert np.allclose(moved.rotation, turn @ stood.rotation, atol=1e-6)
+
+
+def test_matching_counts_spurious_pieces():
+    labels = np.array([-1, -1, 0, 0, 0, 1, 1, 1, 1])
+    found = [np.array([2, 3]), np.array([5, 6, 7]), np.array([4]), np.array([0, 1])]
+    assert match_objects(labels, found, 2) == {0: 0, 1: 1}
+
+
+def test_three_object_scene_is_named_and_completed():
+    from scarp.metrics import chamfer_distance
+    from scarp.scene.complete import complete_scene
+    from scarp.scene.files import scene_models
+
+    scene = make_scene(NAMED, SMALL)
+    result = complete_scene(scene.points, scene_models(category="auto", weights=None))
+    assert result.plane is not None and len(result.objects) == 3
+    matches = match_objects(scene.labels, [o.indices for o in result.objects], 3)
+    assert sorted(matches.values()) == [0, 1, 2]
+    for k, j in matches.items():
+        truth, found = scene.objects[k], result.objects[j]
+        assert found.completion.category == truth["category"]
+        assert 0 < found.completion.probability <= 1
+        s = truth["scale"]
+        completed = chamfer_distance(found.completion.points / s, truth["full"] / s)
+        observed = chamfer_distance(scene.points[found.indices].astype(np.float64) / s, truth["full"] / s)
+        assert completed < observed
+
+
+def test_scene_cli_writes_a_folder_per_scene(tmp_path, rng):
+    write_scenes(out=tmp_path / "scenes", n=2, seed=0, config=SceneConfig(objects=(2, 2), width=160, height=120))
+    one = tmp_path / "scenes" / "scene_0000.ply"
+    done = run_scarp("complete", str(one), "--scene", "-o", str(tmp_path / "out"), "--merge")
+    assert done.returncode == 0, done.stderr
+    record = json.loads((tmp_path / "out" / "scene.json").read_text())
+    assert record["plane"] and record["objects"]
+    for k, o in enumerate(record["objects"]):
+        assert o["points"] == f"object_{k:02d}.ply" and (tmp_path / "out" / o["points"]).is_file()
+        assert {"id", "category", "probability", "score", "observed_points", "rotation", "translation",
+                "scale"} <= set(o)
+    assert (tmp_path / "out" / "scene_completed.ply").is_file()
+    again = run_scarp("complete", str(one), "--scene", "-o", str(tmp_path / "out"))
+    assert again.returncode == 2 and b"--overwrite" in again.stderr
+    folder = run_scarp("complete", str(tmp_path / "scenes"), "--glob", "*.ply", "--scene", "-o", str(tmp_path / "all"))
+    assert folder.returncode == 0, folder.stderr
+    assert sorted(p.name for p in (tmp_path / "all").iterdir()) == ["scene_0000", "scene_0001"]
+    piped = run_scarp("pose", "-", "--format", "ply", "--scene", "--json", stdin=one.read_bytes())
+    lines = [json.loads(line) for line in piped.stdout.splitlines()]
+    assert piped.returncode == 0 and [r["id"] for r in lines] == list(range(len(record["objects"])))
+    assert all(len(r["matrix"]) == 4 and r["plane"] for r in lines)
+    grasped = run_scarp("grasp", str(one), "--scene", "--complete", "-o", str(tmp_path / "grasps.json"))
+    assert grasped.returncode == 0, grasped.stderr
+    grasps = json.loads((tmp_path / "grasps.json").read_text())
+    assert grasps["scene"] and len(grasps["objects"]) == len(record["objects"])
+    assert all(0 <= g["object"] < len(record["objects"]) for g in grasps["grasps"])
+    assert run_scarp("grasp", str(one), "--scene").returncode == 2
+    no_out = run_scarp("complete", str(one), "--scene")
+    assert no_out.returncode == 2 and b"-o FOLDER" in no_out.stderr
+    np.savetxt(tmp_path / "table.xyz", _table(rng, 5000))
+    empty = run_scarp("complete", str(tmp_path / "table.xyz"), "--scene", "-o", str(tmp_path / "empty"))
+    assert empty.returncode == 0 and b"no object found on the table" in empty.stderr
+    assert json.loads((tmp_path / "empty" / "scene.json").read_text())["objects"] == []
+
+
+def test_grasps_under_the_table_are_found():
+    from scarp.scene.grasp import below_table
+
+    plane = np.array([0.0, 0.0, 1.0, 0.0])
+    down = np.diag([1.0, -1.0, -1.0])  # approach (the gripper's z) pointing down at the table
+    rotation = np.stack([down, down, np.eye(3)])
+    # Fingertips 1 cm over the table; 5 mm into it; pointing up from 1 cm above (the palm is lower).
+    translation = np.array([[0, 0, 0.01], [0, 0, -0.005], [0, 0, 0.01]])
+    assert below_table(rotation, translation, np.full(3, 0.04), plane).tolist() == [False, True, True]
+
+
+def test_scene_grasps_clear_the_table_and_the_other_objects():
+    from scarp.grasp.checks import gripper_gap, to_gripper
+    from scarp.scene.complete import complete_scene
+    from scarp.scene.files import scene_models
+    from scarp.scene.grasp import below_table, scene_grasps
+
+    scene = make_scene(NAMED, SMALL)
+    result = complete_scene(scene.points, scene_models(category="auto", weights=None))
+    per_object = scene_grasps(scene.points, result, count=30)
+    assert sum(len(o["grasps"]) for o in per_object) > 0
+    for o in per_object:
+        grasps = o["grasps"]
+        if not len(grasps):
+            continue
+        assert not below_table(grasps.rotation, grasps.translation, grasps.opening, result.plane).any()
+        others = np.vstack([p.completion.points for j, p in enumerate(result.objects) if j != o["id"]])
+        local = to_gripper(others, grasps.rotation, grasps.translation)
+        assert (gripper_gap(local, grasps.opening, PANDA) > 0).all()
