@@ -180,6 +180,9 @@ def canonicalize_command(
 @handle_errors
 def models_command(json_out: JsonOpt = False) -> None:
     """List the installed models with their evaluation figures."""
+    from pathlib import Path
+
+    from scarp.inference.classify import SCENE_CLASSIFIER
     from scarp.inference.weights import installed_models, weights_folder
 
     every = installed_models(kind=None)
@@ -198,5 +201,6 @@ def models_command(json_out: JsonOpt = False) -> None:
         figures = ", ".join(f"{k} {scarp_row[k]:.3g}" for k in ("cd_x1e3", "z_axis_deg_median") if k in scarp_row)
         print(f"{card['category']}\t{card['parameters']:,} parameters\t{figures}\t{card['path']}")
     for card in classifiers:
-        print(f"auto\tclassifier of {len(card['categories'])} categories\t"
+        use = "auto --scene" if Path(card["path"]).stem == SCENE_CLASSIFIER else "auto"
+        print(f"{use}\tclassifier of {len(card['categories'])} categories\t"
               f"accuracy {card['evaluation']['accuracy']:.3g} ({card['evaluation']['split']})\t{card['path']}")

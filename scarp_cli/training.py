@@ -116,6 +116,7 @@ def export_command(
     evaluation: Annotated[list[str], typer.Option("--eval", help="JSON files written by `scarp eval --json` for this run; the first gives the card's headline figures (repeat the option for more).")],
     out: Annotated[str, typer.Option("--out", help="Weights folder.")] = "weights",
     float16: Annotated[bool, typer.Option("--float16/--float32", help="Store the weights as float16 (they load as float32) or as trained.")] = True,
+    name: Annotated[Optional[str], typer.Option("--name", help="A classifier's name: classifier (the default, for --category auto) or classifier_scene (for --scene).")] = None,
 ) -> None:
     """Ship a trained run as <out>/<category>.safetensors with its JSON card (config, data, figures, sha256)."""
     from pathlib import Path
@@ -128,7 +129,7 @@ def export_command(
             summaries.append(json.loads(Path(path).read_text()))
         except (OSError, ValueError) as error:
             raise ScarpError(f"{path}: cannot read the evaluation JSON ({error})") from None
-    say(f"wrote {export_weights(run=run, evaluation=summaries[0], more=summaries[1:], out=out, float16=float16)}")
+    say(f"wrote {export_weights(run=run, evaluation=summaries[0], more=summaries[1:], out=out, float16=float16, name=name)}")
 
 
 @app.command("train-classifier")

@@ -92,7 +92,7 @@ def test_training_refuses_one_category_twice(datasets, tmp_path):
     from scarp.errors import ScarpError
     from scarp.train.classify import train_classifier
 
-    with pytest.raises(ScarpError, match="one dataset per category"):
+    with pytest.raises(ScarpError, match="two categories or more"):
         train_classifier(data=[datasets[0], datasets[0]], out=tmp_path / "run")
 
 
@@ -175,3 +175,33 @@ def test_pipeline_confusion_counts_the_categories_auto_ends_with(weights, datase
     assert result["counts"] == [5, 5] and [sum(row) for row in result["confusion"]] == [5, 5]
     # can has no installed model, so auto never ends there.
     assert all(row[result["classes"].index("can")] == 0 for row in result["confusion"])
+
+
+def test_scene_mode_takes_the_scene_classifier_where_installed(weights, tmp_path, monkeypatch):
+    import shutil
+
+    from scarp.errors import ScarpError
+    from scarp.inference.files import completers
+    from scarp.scene.files import scene_models
+    from scarp.train.export import export_weights
+
+    monkeypatch.setenv("SCARP_WEIGHTS", str(weights))
+    default = completers(category="auto", weights=None)[0]
+    assert scene_models(category="auto", weights=None)[0].classifier.card["path"] == default.classifier.card["path"]
+    folder = tmp_path / "weights"
+    shutil.copytree(weights, folder)
+    card = json.loads((folder / "classifier.json").read_text())
+    shutil.copy(folder / "classifier.safetensors", folder / "classifier_scene.safetensors")
+    (folder / "classifier_scene.json").write_text(json.dumps(dict(card, weights="classifier_scene.safetensors")))
+    monkeypatch.setenv("SCARP_WEIGHTS", str(folder))
+    scene = scene_models(category="auto", weights=None)[0]
+    assert scene.classifier.card["path"].endswith("classifier_scene.safetensors")
+    assert completers(category="auto", weights=None)[0].classifier.card["path"].endswith("classifier.safetensors")
+    # Scenes stand on a table: only the tabletop categories are candidates.
+    assert set(scene.cards) <= {"bowl", "bottle", "can", "mug", "basket"}
+    with pytest.raises(ScarpError, match="--name of a classifier"):
+        run = tmp_path / "run"
+        run.mkdir()
+        (run / "model.safetensors").write_bytes(b"")
+        (run / "config.json").write_text(json.dumps({"kind": "classifier"}))
+        export_weights(run=run, evaluation={"accuracy": 1.0}, name="other")

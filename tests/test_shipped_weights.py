@@ -46,4 +46,6 @@ def test_shipped_classifier_knows_every_shipped_model_and_names_the_readme_mug()
     listed = run_scarp("models")
     assert listed.returncode == 0
     assert {line.split("\t")[0] for line in listed.stdout.decode().splitlines()} == \
-        {card["category"] for card in cards} | {"auto"}
+        {card["category"] for card in cards} | {"auto", "auto --scene"}
+    scene = Classifier.load(folder / "classifier_scene.json")
+    assert scene.categories == classifier.categories

@@ -22,6 +22,12 @@ from scarp.errors import ScarpError
 CLASSIFIER = "classifier"
 """Stem of the classifier's card and weights in the weights folder."""
 
+SCENE_CLASSIFIER = "classifier_scene"
+"""Stem of the classifier that ``--scene`` uses where it is installed: trained on the pieces that the
+scene segmentation cuts as well as on whole views (docs/scenes.md)."""
+
+CLASSIFIERS = (CLASSIFIER, SCENE_CLASSIFIER)
+
 
 class Classifier:
     """A category classifier ready for inference.

@@ -112,13 +112,13 @@ class Completer:
     def from_pretrained(cls, category: str, *, folder: str | os.PathLike | None = None,
                         refine: bool = True, clean: bool = True) -> "Completer":
         """The installed model of a category (``weights/<category>.safetensors``); options as in the class."""
-        from scarp.inference.classify import CLASSIFIER
+        from scarp.inference.classify import CLASSIFIERS
         from scarp.inference.weights import weights_folder
 
         folder = Path(folder) if folder else weights_folder()
         card = folder / f"{category}.json"
         if not card.is_file():
-            available = sorted(p.stem for p in folder.glob("*.json") if p.stem != CLASSIFIER) if folder.is_dir() else []
+            available = sorted(p.stem for p in folder.glob("*.json") if p.stem not in CLASSIFIERS) if folder.is_dir() else []
             raise ScarpError(f"no installed model for {category!r} in {folder}; installed: {', '.join(available) or 'none'}")
         return cls.load(card, refine=refine, clean=clean)
 

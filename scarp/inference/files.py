@@ -90,11 +90,13 @@ def expand_inputs(inputs: Sequence[str], *, glob: str = "*") -> list[Item]:
 
 
 def completers(*, category: str, weights: str | None, refine: bool = True, clean: bool = True,
-               among: Sequence[str] | None = None) -> list[Completer]:
+               among: Sequence[str] | None = None, classifier: str = "classifier") -> list[Completer]:
     """The models to run: ``weights`` if given; for ``auto`` the installed classifier in front of
     the installed models (:class:`~scarp.inference.classify.AutoCompleter`), or without a classifier
     every installed model, only those of the categories ``among`` when given; else the category's.
-    ``refine`` and ``clean`` as in :class:`Completer`."""
+    ``classifier`` names the classifier's card (its stem) where several are installed; without it
+    the default one runs. ``refine`` and ``clean`` as in :class:`Completer`."""
+    from scarp.inference.classify import CLASSIFIER
     from scarp.inference.weights import installed_models
 
     options = dict(refine=refine, clean=clean)
@@ -103,14 +105,15 @@ def completers(*, category: str, weights: str | None, refine: bool = True, clean
     if category == "auto":
         every = installed_models(kind=None)
         cards = [card for card in every if card.get("kind") == "scarp" and (among is None or card["category"] in among)]
-        classifiers = [card for card in every if card.get("kind") == "classifier"]
+        classifiers = {Path(card["path"]).stem: card for card in every if card.get("kind") == "classifier"}
+        chosen = classifiers.get(classifier) or classifiers.get(CLASSIFIER)
         if not cards:
             raise ScarpError("--category auto: no models are installed (see `scarp models`)"
                              + (f" among {', '.join(among)}" if among else ""))
-        if classifiers and len(cards) > 1:
+        if chosen and len(cards) > 1:
             from scarp.inference.classify import AutoCompleter, Classifier
 
-            return [AutoCompleter(Classifier.from_card(classifiers[0]), {card["category"]: card for card in cards},
+            return [AutoCompleter(Classifier.from_card(chosen), {card["category"]: card for card in cards},
                                   **options)]
         return [Completer.from_card(card, **options) for card in cards]
     return [Completer.from_pretrained(category, **options)]

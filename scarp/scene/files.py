@@ -24,12 +24,15 @@ from scarp.inference.files import Summary, expand_inputs, pose_record
 
 def scene_models(*, category: str, weights: str | None, refine: bool = True):
     """The models of :func:`scarp.inference.files.completers`; ``auto`` picks among the installed
-    tabletop categories only, since a scene's objects stand on a table."""
+    tabletop categories only, since a scene's objects stand on a table, with the scene classifier
+    where it is installed."""
     from scarp.data.shapes import CATEGORIES
+    from scarp.inference.classify import SCENE_CLASSIFIER
     from scarp.inference.files import completers
 
     tabletop = [name for name, c in CATEGORIES.items() if c.kind == "tabletop"]
-    return completers(category=category, weights=weights, refine=refine, clean=True, among=tabletop)
+    return completers(category=category, weights=weights, refine=refine, clean=True, among=tabletop,
+                      classifier=SCENE_CLASSIFIER)
 
 
 def _notes(source: str, result, summary: Summary) -> None:

@@ -100,14 +100,9 @@ def segment_scene(points: np.ndarray, *, seed: int = 0, min_points: int = 64, mi
     from scipy.spatial import cKDTree
 
     from scarp.geometry.cleaning import cluster_labels, statistical_inliers
+    from scarp.io import check_points
 
-    points = np.asarray(points, dtype=np.float64)
-    if points.ndim != 2 or points.shape[1] != 3:
-        raise ScarpError(f"a scene is (N, 3) points, not an array of shape {points.shape}")
-    if len(points) < min_points:
-        raise ScarpError(f"the scene has {len(points)} points; an object needs at least {min_points}")
-    if not np.isfinite(points).all():
-        raise ScarpError("the scene has NaN or Inf coordinates")
+    points = check_points(points, "the scene", min_points=min_points).astype(np.float64)
     rng = np.random.default_rng(seed)
     keep = np.flatnonzero(statistical_inliers(points))
     spacing = float(np.median(cKDTree(points[keep]).query(points[keep], k=2)[0][:, 1]))

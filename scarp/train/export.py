@@ -18,7 +18,7 @@ from scarp.io.atomic import atomic_write
 
 
 def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.PathLike = "weights",
-                   more: list[dict] = (), float16: bool = True) -> Path:
+                   more: list[dict] = (), float16: bool = True, name: str | None = None) -> Path:
     """Copy a run's weights to ``out/<category>.safetensors`` and write ``out/<category>.json``.
 
     Args:
@@ -29,6 +29,7 @@ def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.Pa
             card's ``evaluations`` after the headline one.
         float16: store the floating-point tensors as float16 (half the size in git; they load as
             float32), else as trained.
+        name: a classifier's stem, ``classifier`` (the default) or ``classifier_scene``.
 
     Returns:
         The path of the card.
@@ -39,7 +40,9 @@ def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.Pa
         raise ScarpError(f"{run}: needs model.safetensors and config.json, as `scarp train` writes them")
     saved = json.loads((folder / "config.json").read_text())
     if saved["kind"] == "classifier":
-        return _export_classifier(folder, saved, [evaluation, *more], Path(out))
+        return _export_classifier(folder, saved, [evaluation, *more], Path(out), name)
+    if name is not None:
+        raise ScarpError("--name is for classifiers; a SCARP model is stored under its category's name")
     category = saved["category"]
     for summary in (evaluation, *more):
         if summary.get("category") != category:
@@ -81,16 +84,19 @@ def _weights_bytes(path: Path, float16: bool) -> bytes:
     return save({k: v.half() if v.is_floating_point() else v for k, v in state.items()})
 
 
-def _export_classifier(folder: Path, saved: dict, evaluations: list[dict], target: Path) -> Path:
-    """``out/classifier.safetensors`` and its card; ``evaluations`` are ``scarp eval-classifier --json``'s,
-    the first the card's headline."""
-    from scarp.inference.classify import CLASSIFIER
+def _export_classifier(folder: Path, saved: dict, evaluations: list[dict], target: Path, name: str | None) -> Path:
+    """``out/<name>.safetensors`` (``classifier`` by default, or ``classifier_scene``) and its card;
+    ``evaluations`` are ``scarp eval-classifier --json``'s, the first the card's headline."""
+    from scarp.inference.classify import CLASSIFIER, CLASSIFIERS
 
+    name = name or CLASSIFIER
+    if name not in CLASSIFIERS:
+        raise ScarpError(f"--name of a classifier must be one of {', '.join(CLASSIFIERS)}, not {name!r}")
     if any("accuracy" not in evaluation for evaluation in evaluations):
         raise ScarpError("a classifier's evaluation is the JSON of `scarp eval-classifier --json`")
     rows = _log_rows(folder)
     target.mkdir(parents=True, exist_ok=True)
-    destination = target / f"{CLASSIFIER}.safetensors"
+    destination = target / f"{name}.safetensors"
     atomic_write(destination, lambda stream: stream.write((folder / "model.safetensors").read_bytes()))
     card = dict(kind="classifier", scarp=__version__, weights=destination.name, sha256=sha256_of(destination),
                 config=saved["model"], input_points=saved["input_points"], categories=saved["model"]["categories"],
@@ -98,4 +104,4 @@ def _export_classifier(folder: Path, saved: dict, evaluations: list[dict], targe
                 training=dict(options=saved["options"], epochs=len(rows),
                               best=max(rows, key=lambda row: row["val_accuracy"])),
                 evaluation=evaluations[0], evaluations=evaluations)
-    return _write_card(target / f"{CLASSIFIER}.json", card)
+    return _write_card(target / f"{name}.json", card)
