@@ -180,7 +180,7 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         config = ScarpConfig.from_dict(saved["model"])
         kind = saved["kind"]
         # Runs from before the posed loss existed resume without it.
-        options = TrainOptions(**{"posed_weight": 0.0, "target": "full", **saved["options"], "max_minutes": options.max_minutes,
+        options = TrainOptions(**{"posed_weight": 0.0, **saved["options"], "max_minutes": options.max_minutes,
                                   "max_steps": options.max_steps, "device": options.device})
     else:
         if run.exists() and any(run.iterdir()):
