@@ -17,9 +17,9 @@ from scarp.scene.gravity import least_rotation, upright  # noqa: E402
 from scarp.scene.segment import heights, segment_scene  # noqa: E402
 
 SMALL = SceneConfig(objects=(3, 3), width=200, height=150)
-# Scene 0 of SMALL is one whose three objects the shipped models name right; on generated scenes as a
-# whole they name about 69 % right (docs/scenes.md).
-NAMED = 0
+# Scene 5 of SMALL is one whose three objects the shipped models name right (of scenes 0-7, so are 3
+# and 6); on generated scenes as a whole they name 83 % of the objects right (docs/scenes.md).
+NAMED = 5
 
 
 def _table(rng, n=20000, size=0.5):
