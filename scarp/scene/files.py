@@ -83,11 +83,11 @@ def _write_scene(folder: Path, points: np.ndarray, result, record: dict, *, suff
         raise
 
 
-def _scenes(inputs: Sequence[str], glob: str, format: str | None, sample: int | None, summary: Summary):
-    """(item, points) of every scene that reads; failures go to ``summary``."""
+def _scenes(items: Sequence, format: str | None, sample: int | None, summary: Summary):
+    """(item, points) of every scene of ``items`` (:func:`expand_inputs`) that reads; failures go
+    to ``summary``."""
     from scarp.io import read_points
 
-    items = expand_inputs(inputs, glob=glob)
     if sum(item.source == "-" for item in items) > 1:
         raise ScarpError("'-' (stdin) can be given once")
     for item in items:
@@ -116,7 +116,7 @@ def complete_scenes(*, inputs: Sequence[str], out: str, category: str = "auto", 
     single = len(items) == 1 and not any(Path(i).is_dir() for i in inputs)
     models = scene_models(category=category, weights=weights, refine=refine)
     summary = Summary()
-    for item, points in _scenes(inputs, glob, format, sample, summary):
+    for item, points in _scenes(items, format, sample, summary):
         folder = Path(out) if single else Path(out) / item.relative.with_suffix("")
         suffix = output_suffix(item, format)
         try:
@@ -144,7 +144,7 @@ def pose_scenes(*, inputs: Sequence[str], category: str = "auto", weights: str |
 
     summary = summary if summary is not None else Summary()
     models = scene_models(category=category, weights=weights, refine=refine)
-    for item, points in _scenes(inputs, glob, format, sample, summary):
+    for item, points in _scenes(expand_inputs(inputs, glob=glob), format, sample, summary):
         try:
             result = complete_scene(points, models, gravity=gravity)
         except ScarpError as error:
