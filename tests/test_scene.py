@@ -153,6 +153,21 @@ def test_three_object_scene_is_named_and_completed():
         assert completed < observed
 
 
+def test_far_pieces_of_one_object_are_joined():
+    from scarp.scene.complete import complete_scene
+    from scarp.scene.files import scene_models
+
+    # Scene 14 of two-object scenes: a bowl and a basket whose walls come apart, further than the
+    # 20 spacings of the near rule (one of five such scenes among its first 60).
+    scene = make_scene(14, SceneConfig(objects=(2, 2)))
+    models = scene_models(category="auto", weights=None)
+    assert len(segment_scene(scene.points).objects) > 2
+    near_only = complete_scene(scene.points, models, within=2.0, join_far=10.0)
+    result = complete_scene(scene.points, models)
+    assert len(near_only.objects) > 2 and len(result.objects) == 2
+    assert sorted(match_objects(scene.labels, [o.indices for o in result.objects], 2).values()) == [0, 1]
+
+
 def test_scene_cli_writes_a_folder_per_scene(tmp_path, rng):
     write_scenes(out=tmp_path / "scenes", n=2, seed=0, config=SceneConfig(objects=(2, 2), width=160, height=120))
     one = tmp_path / "scenes" / "scene_0000.ply"

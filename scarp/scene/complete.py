@@ -6,8 +6,10 @@ One object often comes in pieces: the two sides of an object another one
 hides in part, a mug's handle seen apart from its body. Two pieces near each
 other (``reach`` point spacings) are completed as one; where that one
 completion explains their points nearly as well as their own two do
-(``join``), they are one object. Two objects do not fit one shape, so the
-joint completion explains much less of them. Nearest pairs go first, until
+(``join``), they are one object. Pieces further apart are tried too where
+one lies in the ball that holds the other's completion, or nearer than
+that ball's radius. Two objects do not fit one shape, so the joint
+completion explains much less of them. Nearest pairs go first, until
 no pair joins. Where the scene has a table, tabletop categories then get
 the gravity prior of :mod:`scarp.scene.gravity`.
 """
@@ -53,7 +55,8 @@ class SceneResult:
 
 
 def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True, join: float = 0.8,
-                   reach: float = 20.0, seed: int = 0, min_points: int = 64) -> SceneResult:
+                   reach: float = 20.0, within: float = 0.85, join_within: float = 0.5, join_far: float = 0.9,
+                   seed: int = 0, min_points: int = 64) -> SceneResult:
     """Segment a scene and complete each object.
 
     Args:
@@ -63,6 +66,11 @@ def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True
         join, reach: two pieces less than ``reach`` point spacings apart are one object when one
             completion of both explains at least ``join`` times the share of their points that
             their own completions explain.
+        within, join_within: at any distance, where a share ``within`` of one piece lies in the other's
+            :func:`completed_ball`, ``join_within`` times is enough: the shape prior already says
+            that the object reaches there.
+        join_far: the multiple needed by pieces further apart than ``reach`` but nearer than the
+            radius of either's :func:`completed_ball`.
         seed, min_points: as in :func:`~scarp.scene.segment.segment_scene`.
     """
     from scarp.data.shapes import CATEGORIES
@@ -76,7 +84,8 @@ def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True
     if not pieces:
         return SceneResult(segmentation.plane, [], segmentation.dropped)
     completions = best_completions(models, [points[p] for p in pieces])
-    objects = _join_pieces(points, pieces, completions, models, reach=reach * segmentation.spacing, join=join)
+    objects = _join_pieces(points, pieces, completions, models, reach=reach * segmentation.spacing, join=join,
+                           within=within, join_within=join_within, join_far=join_far)
     result = []
     for indices, completion in objects:
         stood = False
@@ -89,8 +98,10 @@ def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True
 
 
 def _join_pieces(points: np.ndarray, pieces: list[np.ndarray], completions: list[Completion], models: Sequence, *,
-                 reach: float, join: float) -> list[tuple[np.ndarray, Completion]]:
-    """Pieces joined, nearest pairs first, while one completion explains a pair as well as its two do."""
+                 reach: float, join: float, within: float, join_within: float,
+                 join_far: float) -> list[tuple[np.ndarray, Completion]]:
+    """Pieces joined, nearest pairs first, while one completion explains a pair nearly as well as its two
+    do (:func:`complete_scene` says how nearly)."""
     from scipy.spatial import cKDTree
 
     from scarp.inference.files import best_completions
@@ -99,22 +110,42 @@ def _join_pieces(points: np.ndarray, pieces: list[np.ndarray], completions: list
     rejected: set[tuple[int, ...]] = set()
     while True:
         trees = [cKDTree(points[g]) for g, _ in groups]
+        balls = [completed_ball(c.points) for _, c in groups]
         pairs = []
         for i in range(len(groups)):
             for j in range(i + 1, len(groups)):
                 key = (int(groups[i][0][0]), len(groups[i][0]), int(groups[j][0][0]), len(groups[j][0]))
-                if key not in rejected:
-                    gap = float(trees[i].query(points[groups[j][0]], k=1)[0].min())
-                    if gap <= reach:
-                        pairs.append((gap, i, j, key))
-        for _, i, j, key in sorted(pairs):
+                if key in rejected:
+                    continue
+                gap = float(trees[i].query(points[groups[j][0]], k=1)[0].min())
+                (ci, ri), (cj, rj) = balls[i], balls[j]
+                inside = max(_inside(points[groups[j][0]], ci, ri), _inside(points[groups[i][0]], cj, rj))
+                if inside >= within:
+                    pairs.append((gap, i, j, key, join_within))
+                elif gap <= reach:
+                    pairs.append((gap, i, j, key, join))
+                elif gap <= max(ri, rj):
+                    pairs.append((gap, i, j, key, join_far))
+        for _, i, j, key, needed in sorted(pairs):
             (a, first), (b, second) = groups[i], groups[j]
             union = np.sort(np.concatenate([a, b]))
             both = best_completions(models, [points[union]])[0]
-            if both.score >= join * (len(a) * first.score + len(b) * second.score) / len(union):
+            if both.score >= needed * (len(a) * first.score + len(b) * second.score) / len(union):
                 groups[i] = (union, both)
                 del groups[j]
                 break
             rejected.add(key)
         else:
             return groups
+
+
+def completed_ball(completion: np.ndarray) -> tuple[np.ndarray, float]:
+    """The centroid (3,) of a completion (M, 3) and the radius of the ball about it that holds it all:
+    how far the object reaches, by the shape prior."""
+    centre = completion.mean(axis=0)
+    return centre, float(np.linalg.norm(completion - centre, axis=1).max())
+
+
+def _inside(observed: np.ndarray, centre: np.ndarray, radius: float) -> float:
+    """The share of ``observed`` (K, 3) within ``radius`` of ``centre`` (3,)."""
+    return float(np.mean(np.linalg.norm(observed - centre, axis=1) <= radius))
