@@ -4,7 +4,7 @@
 set -euo pipefail
 data=()
 for c in bowl bottle can mug basket plane car chair watercraft; do data+=(--data data/$c); done
-scarp train-classifier "${data[@]}" --out runs/classifier --epochs 15 --max-minutes 15
+scarp train-classifier "${data[@]}" --out runs/classifier --epochs 15 --max-minutes 17 --per-category 0
 scarp eval-classifier --model runs/classifier "${data[@]}" --json > runs/eval/nine/classifier_test.json
 real=()
 for c in bowl bottle can mug plane car chair watercraft; do real+=(--data data/real/$c); done
