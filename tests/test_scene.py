@@ -22,6 +22,23 @@ SMALL = SceneConfig(objects=(3, 3), width=200, height=150)
 NAMED = 5
 
 
+@pytest.fixture(scope="module")
+def models():
+    """The shipped models as ``--scene --category auto`` uses them, loaded once for the module."""
+    from scarp.scene.files import scene_models
+
+    return scene_models(category="auto", weights=None)
+
+
+@pytest.fixture(scope="module")
+def named(models):
+    """Scene NAMED of SMALL and what :func:`complete_scene` finds in it."""
+    from scarp.scene.complete import complete_scene
+
+    scene = make_scene(NAMED, SMALL)
+    return scene, complete_scene(scene.points, models)
+
+
 def _table(rng, n=20000, size=0.5):
     xy = rng.uniform(-size, size, size=(n, 2))
     return np.column_stack([xy, rng.normal(scale=0.0005, size=n)])
@@ -133,13 +150,10 @@ def test_matching_counts_spurious_pieces():
     assert match_objects(labels, found, 2) == {0: 0, 1: 1}
 
 
-def test_three_object_scene_is_named_and_completed():
+def test_three_object_scene_is_named_and_completed(named):
     from scarp.metrics import chamfer_distance
-    from scarp.scene.complete import complete_scene
-    from scarp.scene.files import scene_models
 
-    scene = make_scene(NAMED, SMALL)
-    result = complete_scene(scene.points, scene_models(category="auto", weights=None))
+    scene, result = named
     assert result.plane is not None and len(result.objects) == 3
     matches = match_objects(scene.labels, [o.indices for o in result.objects], 3)
     assert sorted(matches.values()) == [0, 1, 2]
@@ -153,14 +167,12 @@ def test_three_object_scene_is_named_and_completed():
         assert completed < observed
 
 
-def test_far_pieces_of_one_object_are_joined():
+def test_far_pieces_of_one_object_are_joined(models):
     from scarp.scene.complete import complete_scene
-    from scarp.scene.files import scene_models
 
     # Scene 14 of two-object scenes: a bowl and a basket whose walls come apart, further than the
     # 20 spacings of the near rule (one of five such scenes among its first 60).
     scene = make_scene(14, SceneConfig(objects=(2, 2)))
-    models = scene_models(category="auto", weights=None)
     assert len(segment_scene(scene.points).objects) > 2
     near_only = complete_scene(scene.points, models, within=2.0, join_far=10.0)
     result = complete_scene(scene.points, models)
@@ -214,14 +226,11 @@ def test_grasps_under_the_table_are_found():
     assert below_table(rotation, translation, np.full(3, 0.04), plane).tolist() == [False, True, True]
 
 
-def test_scene_grasps_clear_the_table_and_the_other_objects():
+def test_scene_grasps_clear_the_table_and_the_other_objects(named):
     from scarp.grasp.checks import gripper_gap, to_gripper
-    from scarp.scene.complete import complete_scene
-    from scarp.scene.files import scene_models
     from scarp.scene.grasp import below_table, scene_grasps
 
-    scene = make_scene(NAMED, SMALL)
-    result = complete_scene(scene.points, scene_models(category="auto", weights=None))
+    scene, result = named
     per_object = scene_grasps(scene.points, result, count=30)
     assert sum(len(o["grasps"]) for o in per_object) > 0
     for o in per_object:
