@@ -1,6 +1,7 @@
 """`scarp complete` throughput over a folder, and one file from a cold start, as whole processes;
 with ``--ray``, the same folder on a local Ray started by the command, in the same run; with
-``--auto``, the same folder with ``--category auto`` (the classifier, then one model a file).
+``--auto``, the same folder with ``--category auto`` (the classifier, then one model a file), with
+the default ``--jobs`` (one process per core) and in one process.
 
 Needs installed weights (``scarp models``). Run on demand, not in CI:
 
@@ -51,6 +52,12 @@ def main() -> None:
             auto = time.perf_counter() - start
             print(f"the same with --category auto: {auto:.1f} s, {args.files / auto:.1f} files/s "
                   f"({seconds / auto:.2f}x --category {args.category})")
+            start = time.perf_counter()
+            subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out_auto_1")), "--category",
+                            "auto", "--jobs", "1"], check=True, capture_output=True)
+            alone = time.perf_counter() - start
+            print(f"--category auto in one process (--jobs 1): {alone:.1f} s, {args.files / alone:.1f} files/s "
+                  f"({alone / auto:.2f}x slower than the default --jobs)")
         if args.ray:
             start = time.perf_counter()
             subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out_ray")), "--category",

@@ -61,6 +61,7 @@ def complete_command(
     glob: GlobOpt = "*",
     sample: SampleOpt = None,
     workers: Annotated[int, typer.Option("--workers", help="Threads reading the input files.")] = 1,
+    jobs: Annotated[int, typer.Option("--jobs", help="Processes completing batches of 32 files side by side (0: one per core; 1: all in this one).")] = 0,
     refine: RefineOpt = True,
     clean: CleanOpt = True,
     ray: RayOpt = None,
@@ -100,7 +101,8 @@ def complete_command(
         summary = complete_files(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
                                  format=format, pose_json=pose_json, skip_existing=skip_existing,
                                  overwrite=overwrite, glob=glob, sample=sample, workers=workers,
-                                 refine=refine, clean=clean, ray=ray, progress=lambda k: progress.advance(task, k))
+                                 jobs=jobs, refine=refine, clean=clean, ray=ray,
+                                 progress=lambda k: progress.advance(task, k))
     _finish_batch(summary, "completed")
 
 

@@ -123,20 +123,22 @@ def weights(tmp_path_factory):
     return folder
 
 
-def _auto(weights):
+def _auto(weights, **options):
     from scarp.inference.classify import AutoCompleter, Classifier
     from scarp.inference.weights import installed_models
 
     cards = {card["category"]: card for card in installed_models(weights)}
-    return AutoCompleter(Classifier.load(weights / "classifier.json"), cards)
+    return AutoCompleter(Classifier.load(weights / "classifier.json"), cards, **options)
 
 
 def test_candidates_renormalise_over_installed_models_and_add_the_runner_up(weights):
-    auto = _auto(weights)
+    auto = _auto(weights, threshold=0.9)
     chosen = auto.candidates(np.array([[0.1, 0.1, 0.8], [0.45, 0.5, 0.05], [0.95, 0.05, 0.0]]))
     assert chosen[0] == [("mug", pytest.approx(0.5)), ("bowl", pytest.approx(0.5))]
     assert [name for name, _ in chosen[1]] == ["bowl", "mug"]
     assert chosen[2] == [("mug", pytest.approx(0.95))]
+    # By default the runner-up runs below even odds only.
+    assert [[name for name, _ in row] for row in _auto(weights).candidates(np.array([[0.3, 0.2, 0.5]]))] == [["mug"]]
 
 
 def test_auto_completion_is_the_chosen_models_own(weights):
@@ -152,6 +154,18 @@ def test_auto_completion_is_the_chosen_models_own(weights):
     own = Completer.load(weights / f"{result.category}.json").complete(x)
     np.testing.assert_allclose(result.points, own.points, atol=1e-9)
     assert len(auto.complete([x, x[::-1]])) == 2
+
+
+def test_categories_share_one_network_and_keep_their_own_weights(weights):
+    from scarp import Completer
+
+    auto = _auto(weights)
+    x = np.random.default_rng(4).normal(size=(300, 3)) * [0.05, 0.03, 0.02]
+    for category in ("mug", "bowl"):
+        own = Completer.load(weights / f"{category}.json").complete(x)
+        np.testing.assert_allclose(auto.model(category).complete(x).points, own.points, atol=1e-9)
+    assert auto.model("mug").model is auto.model("bowl").model
+    assert auto.model("bowl").weights is not None
 
 
 def test_pose_json_reports_category_and_probability(weights, tmp_path, monkeypatch):

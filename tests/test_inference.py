@@ -142,6 +142,30 @@ def test_cli_complete_reports_failures_and_exits_1(env, tmp_path):
     assert (tmp_path / "out" / "good.ply").exists() and not (tmp_path / "out" / "tiny.ply").exists()
 
 
+def test_processes_write_what_one_process_writes(env, tmp_path):
+    from scarp.inference.files import BATCH, complete_files
+
+    scans = tmp_path / "scans"
+    scans.mkdir()
+    for k in range(BATCH + 8):
+        write_points(scans / f"s{k:02d}.ply", _cloud(100 + k))
+    write_points(scans / "tiny.ply", _cloud(1, 10))
+    alone = complete_files(inputs=[str(scans)], out=str(tmp_path / "one"), category="mug", jobs=1)
+    # In a fresh process the workers fork; in this one, which has run torch, they spawn.
+    forked = run_scarp("complete", str(scans), "-o", str(tmp_path / "forked"), "--category", "mug", "--jobs", "2")
+    spawned = complete_files(inputs=[str(scans)], out=str(tmp_path / "spawned"), category="mug", jobs=2)
+    assert forked.returncode == 1 and f"{BATCH + 8} completed" in forked.stderr.decode()
+    assert (alone.done, spawned.done) == (BATCH + 8, BATCH + 8)
+    assert [source for source, _ in spawned.failures] == [str(scans / "tiny.ply")] == [s for s, _ in alone.failures]
+    assert sorted(spawned.written) == sorted(p.replace("/one/", "/spawned/") for p in alone.written)
+    for k in range(BATCH + 8):
+        own = read_points(tmp_path / "one" / f"s{k:02d}.ply").points
+        for other in ("forked", "spawned"):
+            np.testing.assert_allclose(read_points(tmp_path / other / f"s{k:02d}.ply").points, own, atol=1e-5)
+    with pytest.raises(ScarpError, match="--jobs"):
+        complete_files(inputs=[str(scans)], out=str(tmp_path / "no"), category="mug", jobs=-1)
+
+
 def test_cli_pose_json_and_canonicalize(env, tmp_path):
     write_points(tmp_path / "a.ply", _cloud(8))
     done = run_scarp("pose", str(tmp_path / "a.ply"), "--json")

@@ -17,9 +17,10 @@ from scarp.scene.gravity import least_rotation, upright  # noqa: E402
 from scarp.scene.segment import heights, segment_scene  # noqa: E402
 
 SMALL = SceneConfig(objects=(3, 3), width=200, height=150)
-# Scene 5 of SMALL is one whose three objects the shipped models name right (of scenes 0-7, so are 3
-# and 6); on generated scenes as a whole they name 83 % of the objects right (docs/scenes.md).
-NAMED = 5
+# Scene 1 of SMALL is one whose three objects the shipped models name right (of scenes 0-11, so are 3,
+# 4, 6, 7 and 10, and 30 of their 36 objects are named right); docs/scenes.md has the figures on
+# generated scenes as a whole.
+NAMED = 1
 
 
 @pytest.fixture(scope="module")
@@ -170,9 +171,9 @@ def test_three_object_scene_is_named_and_completed(named):
 def test_far_pieces_of_one_object_are_joined(models):
     from scarp.scene.complete import complete_scene
 
-    # Scene 14 of two-object scenes: a bowl and a basket whose walls come apart, further than the
-    # 20 spacings of the near rule (one of five such scenes among its first 60).
-    scene = make_scene(14, SceneConfig(objects=(2, 2)))
+    # Scene 30 of two-object scenes: a bottle and a basket whose walls come apart, further than the
+    # 20 spacings of the near rule (30, 39 and 47 are such scenes, with these models).
+    scene = make_scene(30, SceneConfig(objects=(2, 2)))
     assert len(segment_scene(scene.points).objects) > 2
     near_only = complete_scene(scene.points, models, within=2.0, join_far=10.0)
     result = complete_scene(scene.points, models)

@@ -90,11 +90,14 @@ class AutoCompleter:
         classifier: a :class:`Classifier`.
         cards: the installed scarp model cards, by category.
         refine, clean: as in :class:`~scarp.inference.completer.Completer`.
-        threshold: below this probability of the best category, the second one runs too.
+        threshold: below this probability of the best category, the second one runs too. At 0.5
+            it runs for about 1 % of the generated validation views; at 0.9 it ran for 13 %, and its
+            completion won too often where the classifier had been right (category accuracy 0.931
+            against 0.964 at 0.5 and 0.966 for the classifier alone, 900 validation views).
     """
 
     def __init__(self, classifier: Classifier, cards: dict[str, dict], *, refine: bool = True, clean: bool = True,
-                 threshold: float = 0.9):
+                 threshold: float = 0.5):
         from scarp.inference.completer import training_view_points
 
         usable = [name for name in classifier.categories if name in cards]
@@ -114,7 +117,10 @@ class AutoCompleter:
         from scarp.inference.completer import Completer
 
         if category not in self._models:
-            self._models[category] = Completer.from_card(self.cards[category], refine=self.refine, clean=self.clean)
+            # The categories' models share an architecture: the first one built serves the others.
+            built = next(iter(self._models.values()), None)
+            self._models[category] = Completer.from_card(self.cards[category], refine=self.refine, clean=self.clean,
+                                                         network=built.model if built else None)
         return self._models[category]
 
     def candidates(self, probabilities: np.ndarray) -> list[list[tuple[str, float]]]:

@@ -94,18 +94,22 @@ class Completer:
         model: the network, a :class:`~scarp.model.Scarp`.
         category: its category.
         card: its weights card (or run config).
+        weights: parameters and buffers (float32 tensors by name) to run ``model`` with in place of
+            its own, so that models of one architecture share one built network.
         refine: move each completion rigidly onto the observed points (ICP,
             :func:`scarp.geometry.align_to_observed`) and correct the pose with it.
         clean: remove stray points, a supporting table and loose clusters first
             (:func:`scarp.geometry.clean_cloud`).
     """
 
-    def __init__(self, model, category: str, card: dict, *, refine: bool = True, clean: bool = True):
+    def __init__(self, model, category: str, card: dict, *, refine: bool = True, clean: bool = True,
+                 weights: dict | None = None):
         self.model = model.eval()
         self.category = category
         self.card = card
         self.refine = refine
         self.clean = clean
+        self.weights = weights
         self.view_points = training_view_points(card)
 
     @classmethod
@@ -136,20 +140,34 @@ class Completer:
         return cls.from_card(read_card(path), refine=refine, clean=clean)
 
     @classmethod
-    def from_card(cls, card: dict, *, refine: bool = True, clean: bool = True) -> "Completer":
-        """The model of a card that :func:`~scarp.inference.weights.read_card` has read and checked."""
+    def from_card(cls, card: dict, *, refine: bool = True, clean: bool = True, network=None) -> "Completer":
+        """The model of a card that :func:`~scarp.inference.weights.read_card` has read and checked.
+
+        ``network``, a :class:`~scarp.model.Scarp` built from the same config, is reused with the
+        card's weights instead of building one: building costs more than a second, loading the
+        weights a few milliseconds.
+        """
         from safetensors.torch import load_file
 
         from scarp.model import ScarpConfig, build_model
 
         if card.get("kind") != "scarp":
             raise ScarpError(f"{card['path']}: holds a {card.get('kind')} model; only scarp models complete and pose")
-        model = build_model("scarp", ScarpConfig.from_dict(card["config"]))
+        config = ScarpConfig.from_dict(card["config"])
+        misfit = f"{card['path']}: does not fit the config of its card"
         try:
-            model.load_state_dict(load_file(card["path"]))
+            state = load_file(card["path"])
+            if network is None or network.config != config:
+                model = build_model("scarp", config)
+                model.load_state_dict(state)
+                return cls(model, card["category"], card, refine=refine, clean=clean)
         except (RuntimeError, OSError) as error:
-            raise ScarpError(f"{card['path']}: does not fit the config of its card ({str(error)[:200]})") from None
-        return cls(model, card["category"], card, refine=refine, clean=clean)
+            raise ScarpError(f"{misfit} ({str(error)[:200]})") from None
+        expected = network.state_dict()
+        if state.keys() != expected.keys() or any(state[k].shape != v.shape for k, v in expected.items()):
+            raise ScarpError(f"{misfit} (its tensors differ from those of the network built for it)")
+        weights = {k: v.to(expected[k].dtype) for k, v in state.items()}
+        return cls(network, card["category"], card, refine=refine, clean=clean, weights=weights)
 
     def complete(self, points: np.ndarray | Sequence[np.ndarray]) -> Completion | list[Completion]:
         """Complete one cloud (N, 3) or a batch: a (B, N, 3) array or a list of (N_i, 3) arrays.
@@ -172,7 +190,11 @@ class Completer:
 
         inputs = torch.from_numpy(np.stack([p.local for p in prepared]).astype(np.float32))
         with torch.no_grad():
-            out = {k: v.double().numpy() for k, v in self.model(inputs).items()}
+            if self.weights is None:
+                out = self.model(inputs)
+            else:
+                out = torch.func.functional_call(self.model, self.weights, (inputs,))
+            out = {k: v.double().numpy() for k, v in out.items()}
         return [self._result(out, j, p) for j, p in enumerate(prepared)]
 
     def _result(self, out: dict, j: int, prepared: "Prepared") -> Completion:

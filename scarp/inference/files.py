@@ -169,14 +169,17 @@ def _load_batch(batch: list[Item], format: str | None, sample: int | None, summa
 def complete_files(*, inputs: Sequence[str], out: str | None = None, category: str = "auto",
                    weights: str | None = None, merge: bool = False, format: str | None = None,
                    pose_json: bool = False, skip_existing: bool = False, overwrite: bool = False, glob: str = "*",
-                   sample: int | None = None, workers: int = 1, refine: bool = True, clean: bool = True,
-                   ray: str | None = None, progress: Callable[[int], None] | None = None) -> Summary:
+                   sample: int | None = None, workers: int = 1, jobs: int = 0, refine: bool = True,
+                   clean: bool = True, ray: str | None = None,
+                   progress: Callable[[int], None] | None = None) -> Summary:
     """Complete every input and write one output each (see the module docstring).
 
     ``out`` None writes each result where :func:`default_output` says.
-    ``workers`` threads read the files of each batch in parallel. ``ray``
-    (``local``, ``auto`` or ``ray://host:port``) runs the completions on Ray
-    instead (:mod:`scarp.inference.ray_batch`).
+    ``workers`` threads read the files of each batch in parallel. ``jobs``
+    processes complete batches side by side (0: one per core; a single batch,
+    stdin and stdout stay in this process). ``ray`` (``local``, ``auto`` or
+    ``ray://host:port``) runs the completions on Ray instead
+    (:mod:`scarp.inference.ray_batch`).
     """
     from scarp.io import format_of
 
@@ -184,6 +187,8 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
         raise ScarpError("--skip-existing and --overwrite contradict each other; choose one")
     if workers < 1:
         raise ScarpError(f"--workers must be at least 1, not {workers}")
+    if jobs < 0:
+        raise ScarpError(f"--jobs must be 0 (one per core) or more, not {jobs}")
     items = expand_inputs(inputs, glob=glob)
     if sum(item.source == "-" for item in items) > 1:
         raise ScarpError("'-' (stdin) can be given once")
@@ -222,26 +227,83 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
                         category=category, weights=weights, refine=refine, clean=clean, format=format,
                         sample=sample, merge=merge, pose_json=pose_json)
         return summary
-    models = completers(category=category, weights=weights, refine=refine, clean=clean)
-    pool = ThreadPoolExecutor(workers) if workers > 1 else None
-    try:
-        for batch in _batches(pending):
-            _complete_batch(batch, models, pool, summary, target=target, format=format, sample=sample,
-                            merge=merge, pose_json=pose_json)
-            if progress:
-                progress(len(batch))
-    finally:
-        if pool:
-            pool.shutdown()
+    batches = list(_batches(pending))
+    jobs = min(jobs or _cores(), len(batches))
+    options = dict(category=category, weights=weights, refine=refine, clean=clean)
+    writing = dict(format=format, sample=sample, merge=merge, pose_json=pose_json, workers=workers)
+    if jobs > 1 and out != "-" and not any(item.source == "-" for item in pending):
+        _complete_in_processes(batches, jobs, summary, options=options, writing=writing, target=target,
+                               progress=progress)
+        return summary
+    models = completers(**options)
+    for batch in batches:
+        _complete_batch(batch, models, summary, target=target, **writing)
+        if progress:
+            progress(len(batch))
     return summary
 
 
-def _complete_batch(batch: list[Item], models: Sequence[Completer], pool, summary: Summary, *, target: Callable,
-                    format: str | None, sample: int | None, merge: bool, pose_json: bool) -> None:
+def _cores() -> int:
+    import os
+
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def _complete_in_processes(batches: list[list[Item]], jobs: int, summary: Summary, *, options: dict, writing: dict,
+                           target: Callable, progress: Callable[[int], None] | None) -> None:
+    """Complete ``batches`` in ``jobs`` processes, each with its own models and a share of the cores.
+
+    Much of a file's cost (cleaning, sampling, ICP) runs in one thread, so processes use the
+    cores where one process with a multi-threaded network would leave them idle.
+    """
+    import multiprocessing
+    import sys
+
+    # fork starts a worker in milliseconds, but forking a process whose torch has run its OpenMP
+    # threads can hang the children; spawn imports scarp again instead.
+    fork = "fork" in multiprocessing.get_all_start_methods() and "torch" not in sys.modules
+    context = multiprocessing.get_context("fork" if fork else "spawn")
+    tasks = [(batch, [target(item) for item in batch], options, writing) for batch in batches]
+    with context.Pool(jobs, initializer=_start_worker, initargs=(max(1, _cores() // jobs),)) as pool:
+        for part in pool.imap_unordered(_worker_batch, tasks):
+            summary.done += part.done
+            summary.failures += part.failures
+            summary.written += part.written
+            summary.notes += part.notes
+            if progress:
+                progress(part.done + len(part.failures))
+
+
+_worker_models: dict = {}
+
+
+def _start_worker(threads: int) -> None:
+    import torch
+
+    torch.set_num_threads(threads)
+
+
+def _worker_batch(task: tuple) -> Summary:
+    batch, paths, options, writing = task
+    key = tuple(sorted(options.items()))
+    if key not in _worker_models:
+        _worker_models[key] = completers(**options)
+    targets = {item.source: path for item, path in zip(batch, paths)}
+    summary = Summary()
+    _complete_batch(batch, _worker_models[key], summary, target=lambda item: targets[item.source], **writing)
+    return summary
+
+
+def _complete_batch(batch: list[Item], models: Sequence[Completer], summary: Summary, *, target: Callable,
+                    format: str | None, sample: int | None, merge: bool, pose_json: bool, workers: int = 1) -> None:
     from scarp.io import write_points
     from scarp.io.atomic import atomic_write
 
-    loaded = _load_batch(batch, format, sample, summary, pool)
+    if workers > 1:
+        with ThreadPoolExecutor(workers) as pool:
+            loaded = _load_batch(batch, format, sample, summary, pool)
+    else:
+        loaded = _load_batch(batch, format, sample, summary)
     try:
         results = best_completions(models, [cloud for _, cloud in loaded]) if loaded else []
     except ScarpError:

@@ -70,7 +70,7 @@ class _CompleteActor:
                  for s, r, f in zip(block["source"], block["relative"], block["folder"])]
         targets = dict(zip((str(s) for s in block["source"]), (str(t) for t in block["target"])))
         summary = Summary()
-        _complete_batch(items, self.models, None, summary, target=lambda item: targets[item.source], **self.options)
+        _complete_batch(items, self.models, summary, target=lambda item: targets[item.source], **self.options)
         failed = dict(summary.failures)
         return {"source": np.array([i.source for i in items]),
                 "message": np.array([failed.get(i.source, "") for i in items])}
