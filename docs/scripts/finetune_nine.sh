@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Fine-tune shipped SCARP weights at a lower learning rate (all earlier steps ran at 1e-3), then score
+# SCARP alone on the generated test split and the real views, as docs/scripts/eval_nine.sh does
+# (the (c) runs of that script are gone: docs/scripts/tables_from_cards.py keeps the cards' (c)).
+# Usage: docs/scripts/finetune_nine.sh MINUTES CATEGORY...; writes runs/<c> and runs/eval/new/*.json.
+set -euo pipefail
+minutes=${1:?minutes per category}
+shift
+mkdir -p runs/eval/new
+for c in "$@"; do
+  [ -f data/$c/meta.json ] || scarp data synth --category $c --n 6000 --out data/$c
+  OMP_NUM_THREADS=1 scarp train --category $c --data data/$c --out runs/$c --init weights/$c.json --lr 3e-4 \
+    --max-minutes $minutes > runs/${c}_ft.log 2>&1
+  scarp eval --model runs/$c --data data/$c --limit 150 --refine --json > runs/eval/new/$c.json
+  [ -d data/real/$c ] || continue
+  for corrupt in none outliers table; do
+    scarp eval --model runs/$c --data data/real/$c --refine --corrupt $corrupt --json \
+      > runs/eval/new/real_${c}_$corrupt.json
+  done
+done
