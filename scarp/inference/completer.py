@@ -144,7 +144,7 @@ class Completer:
         """The model of a card that :func:`~scarp.inference.weights.read_card` has read and checked.
 
         ``network``, a :class:`~scarp.model.Scarp` built from the same config, is reused with the
-        card's weights instead of building one: building costs more than a second, loading the
+        card's weights instead of building one: building takes 0.7-1.7 s here, loading the
         weights a few milliseconds.
         """
         from safetensors.torch import load_file
