@@ -1,7 +1,8 @@
 """`scarp complete` throughput over a folder, and one file from a cold start, as whole processes;
 with ``--ray``, the same folder on a local Ray started by the command, in the same run; with
 ``--auto``, the same folder with ``--category auto`` (the classifier, then one model a file), with
-the default ``--jobs`` (one process per core) and in one process.
+the default ``--jobs`` (one process per core), in one process, and writing the completion alone
+(``--completion-only``).
 
 Needs installed weights (``scarp models``). Run on demand, not in CI:
 
@@ -58,6 +59,12 @@ def main() -> None:
             alone = time.perf_counter() - start
             print(f"--category auto in one process (--jobs 1): {alone:.1f} s, {args.files / alone:.1f} files/s "
                   f"({alone / auto:.2f}x slower than the default --jobs)")
+            start = time.perf_counter()
+            subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out_auto_only")), "--category",
+                            "auto", "--completion-only"], check=True, capture_output=True)
+            only = time.perf_counter() - start
+            print(f"--category auto --completion-only (no observed points written): {only:.1f} s, "
+                  f"{args.files / only:.1f} files/s ({auto / only:.2f}x the time of the default)")
         if args.ray:
             start = time.perf_counter()
             subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out_ray")), "--category",

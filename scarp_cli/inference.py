@@ -53,7 +53,8 @@ def complete_command(
     out: Annotated[Optional[str], typer.Option("-o", "--out", help="Output file, folder (mirrors the input tree) or '-' for stdout. Default: scan.ply gives scan.completed.ply beside it, a folder scans/ gives scans.completed/, '-' gives stdout.")] = None,
     category: CategoryOpt = "auto",
     weights: WeightsOpt = None,
-    merge: Annotated[bool, typer.Option("--merge", help="Add the observed points (those the cleaning kept) to the output.")] = False,
+    merge: Annotated[bool, typer.Option("--merge", help="Add every input point the cleaning kept to the completion (a scan and its completion in one file).")] = False,
+    observed: Annotated[bool, typer.Option("--observed/--completion-only", help="Write the completion followed by the observed points the network saw (cleaned, at most 1,024), the better estimate where the object was seen; --completion-only writes the network's points alone (a fixed count).")] = True,
     format: Annotated[Optional[str], typer.Option("--format", help="Format of '-' input and of the outputs (default: as the input).")] = None,
     pose_json: Annotated[bool, typer.Option("--pose-json", help="Write the pose beside each output as <output>.pose.json.")] = False,
     skip_existing: Annotated[bool, typer.Option("--skip-existing", help="Leave outputs that exist alone.")] = False,
@@ -92,16 +93,17 @@ def complete_command(
         with counting_progress("scene") as progress:
             task = progress.add_task("scene", total=total)
             summary = complete_scenes(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
-                                      format=format, glob=glob, sample=sample, refine=refine, gravity=gravity,
-                                      overwrite=overwrite, progress=lambda k: progress.advance(task, k))
+                                      observed=observed, format=format, glob=glob, sample=sample, refine=refine,
+                                      gravity=gravity, overwrite=overwrite,
+                                      progress=lambda k: progress.advance(task, k))
         _finish_batch(summary, "scenes completed")
         return
     with counting_progress("complete") as progress:
         task = progress.add_task("complete", total=total)
         summary = complete_files(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
-                                 format=format, pose_json=pose_json, skip_existing=skip_existing,
-                                 overwrite=overwrite, glob=glob, sample=sample, workers=workers,
-                                 jobs=jobs, refine=refine, clean=clean, ray=ray,
+                                 observed=observed, format=format, pose_json=pose_json,
+                                 skip_existing=skip_existing, overwrite=overwrite, glob=glob, sample=sample,
+                                 workers=workers, jobs=jobs, refine=refine, clean=clean, ray=ray,
                                  progress=lambda k: progress.advance(task, k))
     _finish_batch(summary, "completed")
 

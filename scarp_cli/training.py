@@ -38,6 +38,8 @@ def train_command(
     features: Annotated[str, typer.Option("--features", help="SCARP, new runs only: the generator's code from both branches, or, to ablate one (Table II), from shape (PointNet++ alone) or pose (the TFN code alone).")] = "both",
     target: Annotated[str, typer.Option("--target", help="SCARP: full (complete the shape) or partial (auto-encode the view; the ablation w/o SC of Table II).")] = "full",
     init: Annotated[Optional[str], typer.Option("--init", help="Fine-tune: start a new run from these weights of the same kind (a run folder, or weights/<category>.json); their config is kept.")] = None,
+    keep_best: Annotated[bool, typer.Option("--keep-best", help="Write the weights of the validation with the lowest posed CD (the --init weights and the last step included) as model.safetensors, not the last ones.")] = False,
+    val_every: Annotated[int, typer.Option("--val-every", help="Validate every this many steps.")] = 200,
 ) -> None:
     """Train SCARP (or a baseline) on a dataset: checkpoints every 2 minutes, resumable, one JSON line per logged step."""
     if device not in ("cpu", "cuda"):
@@ -49,7 +51,8 @@ def train_command(
 
     config = ScarpConfig(rotation_head=rotation_head, features=features)
     options = TrainOptions(batch=batch, lr=lr, max_minutes=max_minutes, max_steps=max_steps, seed=seed,
-                           device=device, posed_weight=posed_weight, target=target)
+                           device=device, posed_weight=posed_weight, target=target, keep_best=keep_best,
+                           val_every=val_every)
     columns = (TextColumn("step {task.completed}"), BarColumn(), TimeElapsedColumn(), TextColumn("{task.description}"))
     with Progress(*columns, console=stderr_console()) as progress:
         task = progress.add_task("", total=max_steps or None)
@@ -62,7 +65,8 @@ def train_command(
         result = train(data=data, out=out, category=category, kind=baseline or "scarp", config=config,
                        options=options, resume=resume, init=init, progress=report)
     pose = f", median z-axis error {result['z_median_deg']:.1f} deg" if "z_median_deg" in result else ""
-    say(f"step {result['step']}: validation posed CD x10^3 {result['posed_cd_x1e3']:.4g}{pose}; "
+    kept = f" (kept step {result['kept_step']})" if result["kept_step"] != result["step"] else ""
+    say(f"step {result['step']}{kept}: validation posed CD x10^3 {result['posed_cd_x1e3']:.4g}{pose}; "
          f"model in {out}/model.safetensors")
 
 
@@ -75,7 +79,7 @@ def eval_command(
     limit: Annotated[int, typer.Option("--limit", help="Evaluate the first N records only (0: all).")] = 0,
     naive: Annotated[Optional[str], typer.Option("--naive", help="Run folder of baseline (b), `scarp train --baseline naive`.")] = None,
     multistage: Annotated[Optional[str], typer.Option("--multistage", help="Run folder of baseline (c), `scarp train --baseline multistage`.")] = None,
-    refine: Annotated[bool, typer.Option("--refine", help="Also score every learned method after the rigid ICP refinement of `scarp complete` (columns <method>+icp).")] = False,
+    refine: Annotated[bool, typer.Option("--refine", help="Also score every learned method after the rigid ICP refinement of `scarp complete` (columns <method>+icp), and with the observed points that `scarp complete` writes after the completion (<method>+icp+obs).")] = False,
     flips: Annotated[bool, typer.Option("--flips/--no-flips", help="With --refine, also start SCARP's ICP from the other front and keep the better start (not done by `scarp complete`).")] = False,
     corrupt: Annotated[str, typer.Option("--corrupt", help="Add to each test view first: none, outliers (2 % more points, uniform in the view's box grown by 50 %) or table (a disc of 30 % more points under the object).")] = "none",
     clean: Annotated[bool, typer.Option("--clean/--no-clean", help="Clean each view as `scarp complete` does before the learned methods see it.")] = True,

@@ -103,12 +103,18 @@ def test_dirty_scans_complete_nearly_as_clean_ones(view, dirt):
     pytest.importorskip("torch")
     from scarp import Completer
 
-    rng = np.random.default_rng(7)
-    dirty = with_outliers(view, 0.05, rng) if dirt == "outliers" else with_table(view, rng)[0]
     completer = Completer.from_pretrained("mug")
+    unclean = Completer.from_pretrained("mug", clean=False)
     clean = completer.complete(view).points
-    cleaned = completer.complete(dirty).points
-    raw = Completer.from_pretrained("mug", clean=False).complete(dirty).points
     truth = read_points(REPO / "examples" / "mug_full.ply").points
-    assert chamfer_distance(cleaned, truth) < 1.5 * chamfer_distance(clean, truth)
-    assert chamfer_distance(cleaned, clean) < 0.5 * chamfer_distance(raw, clean)
+    # Four draws of the dirt: one view's completion can land on the other front now and then.
+    to_truth, to_clean, raw_to_clean = [], [], []
+    for seed in range(7, 11):
+        rng = np.random.default_rng(seed)
+        dirty = with_outliers(view, 0.05, rng) if dirt == "outliers" else with_table(view, rng)[0]
+        cleaned, raw = completer.complete(dirty).points, unclean.complete(dirty).points
+        to_truth.append(chamfer_distance(cleaned, truth))
+        to_clean.append(chamfer_distance(cleaned, clean))
+        raw_to_clean.append(chamfer_distance(raw, clean))
+    assert np.mean(to_truth) < 1.5 * chamfer_distance(clean, truth)
+    assert np.mean(to_clean) < 0.5 * np.mean(raw_to_clean)

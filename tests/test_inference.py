@@ -53,6 +53,17 @@ def test_completion_is_consistent_with_its_pose(env, refine):
     np.testing.assert_allclose(result.points, expected, atol=1e-6)
 
 
+def test_observed_points_are_kept_input_points_after_the_completion(env):
+    cloud = np.vstack([_cloud(2, 3000), [[5.0, 5.0, 5.0]]])  # denser than a training view, one stray point
+    completer = Completer.from_pretrained("mug")
+    result = completer.complete(cloud)
+    observed = result.observed
+    assert len(observed) == completer.view_points < result.kept.sum()
+    assert np.isin(observed, cloud[result.kept]).all(axis=1).all()
+    assert not np.isclose(observed, 5.0).all(axis=1).any()
+    np.testing.assert_array_equal(result.with_observed, np.vstack([result.points, observed]))
+
+
 @pytest.mark.parametrize("factor,shift", [(1e3, 0.0), (1e-3, 0.0), (1.0, 1e4)])
 def test_units_and_position_do_not_change_the_completion(env, factor, shift):
     completer = Completer.from_pretrained("mug")
@@ -118,7 +129,14 @@ def test_cli_complete_file_folder_and_pipe(env, tmp_path):
     done = run_scarp("complete", str(scans / "a.ply"), "-o", str(tmp_path / "one.ply"), "--category", "mug",
                      "--pose-json")
     assert done.returncode == 0, done.stderr
-    assert read_points(tmp_path / "one.ply").points.shape == (64, 3)
+    written = read_points(tmp_path / "one.ply").points
+    kept = json.loads((tmp_path / "one.ply.pose.json").read_text())["observed_points"]
+    # The completion, then the observed points at the training density (at most the card's view size).
+    assert 64 < len(written) <= 64 + kept
+    alone = run_scarp("complete", str(scans / "a.ply"), "-o", str(tmp_path / "alone.ply"), "--category", "mug",
+                      "--completion-only")
+    assert alone.returncode == 0, alone.stderr
+    assert np.array_equal(read_points(tmp_path / "alone.ply").points, written[:64])
     assert set(json.loads((tmp_path / "one.ply.pose.json").read_text())) >= {"rotation", "quaternion", "scale"}
     done = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"), "--merge", "--workers", "2", "--pose-json")
     assert done.returncode == 0, done.stderr
@@ -185,13 +203,14 @@ def test_cli_bare_forms_write_beside_the_input(env, tmp_path):
     write_points(tmp_path / "scan.ply", _cloud(9))
     done = run_scarp("complete", "scan.ply", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert read_points(tmp_path / "scan.completed.ply").points.shape == (64, 3)
+    written = read_points(tmp_path / "scan.completed.ply").points
+    assert written.shape[0] > 64 and written.shape[1] == 3
     assert "scan.completed.ply" in done.stderr.decode() and "1/1" in done.stderr.decode()
     again = run_scarp("complete", "scan.ply", cwd=tmp_path)
     assert again.returncode == 2 and "--overwrite" in again.stderr.decode()
     assert run_scarp("complete", "scan.ply", "--overwrite", cwd=tmp_path).returncode == 0
     assert run_scarp("complete", "scan.ply", "--format", "xyz", cwd=tmp_path).returncode == 0
-    assert read_points(tmp_path / "scan.completed.xyz").points.shape == (64, 3)
+    np.testing.assert_allclose(read_points(tmp_path / "scan.completed.xyz").points, written, atol=1e-5)
     piped = run_scarp("complete", "-", "--format", "ply", stdin=(tmp_path / "scan.ply").read_bytes(), cwd=tmp_path)
     assert piped.returncode == 0 and piped.stdout.startswith(b"ply")
     done = run_scarp("canonicalize", "scan.ply", cwd=tmp_path)

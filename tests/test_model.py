@@ -220,6 +220,32 @@ def test_training_smoke_and_resume(tmp_path):
         train(data=data, out=tmp_path / "run", options=still, init=str(tmp_path / "run"), resume=True)
 
 
+def test_keep_best_ships_the_weights_of_the_best_validation(tmp_path):
+    from safetensors.torch import load_file
+
+    from scarp.data.synth import Recipe, synthesize
+    from scarp.data.views import ViewConfig
+    from scarp.inference.weights import load_run
+    from scarp.train.loop import TrainOptions, _Split, train, validate
+
+    data = tmp_path / "data"
+    synthesize(recipe=Recipe(category="mug", n=40, view=ViewConfig(n_partial=128, n_full=256)), out=data)
+    train(data=data, out=tmp_path / "start", options=TrainOptions(batch=4, max_steps=2, val_samples=4), config=SMALL)
+    # A rate this high makes some steps worse than others, so which one is kept matters.
+    options = TrainOptions(batch=4, max_steps=6, log_every=1, val_every=1, val_samples=4, lr=0.05, keep_best=True)
+    result = train(data=data, out=tmp_path / "run", options=options, init=str(tmp_path / "start"))
+    rows = [json.loads(line) for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
+    cds = {row["step"]: row["val"]["posed_cd_x1e3"] for row in rows if "val" in row and "kept" not in row}
+    assert set(cds) == set(range(7)), "the --init weights (step 0) and every step are validated"
+    assert result["kept_step"] == min(cds, key=cds.get)
+    model, saved = load_run(tmp_path / "run")
+    kept = validate(model, _Split(data, "val", saved["model"]["input_points"], torch.device("cpu")), 4)
+    assert kept["posed_cd_x1e3"] == pytest.approx(min(cds.values()), rel=1e-5)
+    if result["kept_step"] == 0:
+        start = load_file(str(tmp_path / "start" / "model.safetensors"))
+        assert all(torch.equal(start[k], v) for k, v in load_file(str(tmp_path / "run" / "model.safetensors")).items())
+
+
 def test_pca_frame_is_a_deterministic_proper_rotation():
     from scarp.model import pca_frame
 

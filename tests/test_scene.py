@@ -175,10 +175,42 @@ def test_far_pieces_of_one_object_are_joined(models):
     # 20 spacings of the near rule (30, 39 and 47 are such scenes, with these models).
     scene = make_scene(30, SceneConfig(objects=(2, 2)))
     assert len(segment_scene(scene.points).objects) > 2
-    near_only = complete_scene(scene.points, models, within=2.0, join_far=10.0)
+    near_only = complete_scene(scene.points, models, within=2.0, join_far=10.0, nested=2.0)
     result = complete_scene(scene.points, models)
     assert len(near_only.objects) > 2 and len(result.objects) == 2
     assert sorted(match_objects(scene.labels, [o.indices for o in result.objects], 2).values()) == [0, 1]
+
+
+class _BallCompleter:
+    """A stand-in model: completes any cloud as a sphere of ``radius`` about its centroid, explaining
+    a share ``score`` of it."""
+
+    def __init__(self, radius, score):
+        self.radius, self.score = radius, score
+
+    def complete(self, clouds):
+        from scarp.inference.completer import Completion
+
+        sphere = np.random.default_rng(0).normal(size=(256, 3))
+        sphere *= self.radius / np.linalg.norm(sphere, axis=1, keepdims=True)
+        return [Completion(points=cloud.mean(axis=0) + sphere, canonical=sphere, rotation=np.eye(3),
+                           translation=cloud.mean(axis=0), scale=self.radius, category="basket",
+                           score=self.score, kept=np.ones(len(cloud), bool)) for cloud in clouds]
+
+
+def test_nested_pieces_are_one_object_whatever_the_joint_completion_explains(rng):
+    from scarp.scene.complete import _join_pieces
+
+    # Two walls 0.3 apart, far beyond the near rule's reach; every completion explains 10 % alike, so
+    # only the nested rule can join them, and only when each wall lies in the other's ball.
+    walls = np.vstack([rng.normal(size=(200, 3)) * 0.02 + [x, 0, 0] for x in (0.0, 0.3)])
+    pieces = [np.arange(200), np.arange(200, 400)]
+    for radius, expected in ((0.5, 1), (0.2, 2)):
+        model = _BallCompleter(radius, 0.1)
+        groups = _join_pieces(walls, pieces, model.complete([walls[p] for p in pieces]), [model], reach=0.01,
+                              join=0.8, within=2.0, join_within=0.5, join_far=10.0, nested=0.95)
+        assert len(groups) == expected
+    assert np.array_equal(groups[0][0], pieces[0]) and np.array_equal(groups[1][0], pieces[1])
 
 
 def test_scene_cli_writes_a_folder_per_scene(tmp_path, rng):

@@ -1,5 +1,6 @@
 """The shipped weights on the README's example: a real mug, never trained on."""
 
+import numpy as np
 import pytest
 
 pytest.importorskip("torch")
@@ -27,7 +28,13 @@ def test_readme_main_job(tmp_path):
     done = run_scarp("complete", str(EXAMPLES / "mug_partial.ply"), "-o", str(tmp_path / "mug_full.ply"),
                      cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert len(read_points(tmp_path / "mug_full.ply").points) == 1024
+    written = read_points(tmp_path / "mug_full.ply").points
+    partial = read_points(EXAMPLES / "mug_partial.ply").points
+    # The completion's 1,024 points, then the observed ones the network saw, taken from the input.
+    assert 1024 + 64 <= len(written) <= 1024 + min(1024, len(partial))
+    assert np.isin(written[1024:], partial).all(axis=1).all()
+    assert chamfer_distance(written, read_points(EXAMPLES / "mug_full.ply").points) < chamfer_distance(
+        written[:1024], read_points(EXAMPLES / "mug_full.ply").points)
 
 
 @pytest.mark.slow

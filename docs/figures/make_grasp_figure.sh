@@ -7,7 +7,7 @@ trap 'rm -rf "$work"' EXIT
 cp examples/mug_partial.ply "$work/scan.ply"
 scarp grasp "$work/scan.ply"
 scarp grasp "$work/scan.ply" --complete -o "$work/completed.grasps.json"
-scarp complete "$work/scan.ply"
+scarp complete "$work/scan.ply" --completion-only   # the points the grasps were proposed on
 scarp render "$work/scan.ply" --grasps "$work/scan.grasps.json" --point-size 1.5 -o docs/figures/grasps_partial.png
 scarp render "$work/scan.ply" "$work/scan.completed.ply" --grasps "$work/completed.grasps.json" --point-size 1.5 \
     -o docs/figures/grasps_completed.png

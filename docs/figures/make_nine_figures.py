@@ -4,8 +4,9 @@ and docs/figures/readme_nine.png, the first test view of every category with its
 
     python docs/figures/make_nine_figures.py [--data data] [--real data/real]
 
-Completions come from the installed weights (`scarp complete --category <category>`), as a user
-gets them. Run from the repository root after `docs/scripts/train_nine.sh`, the exports and
+Completions come from the installed weights (`scarp complete --category <category>
+--completion-only`): what the network adds, without the observed points that `scarp complete`
+writes after it by default. Run from the repository root after `docs/scripts/train_nine.sh`, the exports and
 `docs/scripts/real_views.sh`.
 """
 
@@ -41,8 +42,8 @@ def main() -> None:
                 partial, truth, completed = (work / f"{j}_{part}.ply" for part in ("partial", "truth", "completed"))
                 write_points(partial, data["partial"][k])
                 write_points(truth, data["full_observed"][k])
-                subprocess.run(["scarp", "complete", str(partial), "-o", str(completed), "--category", name],
-                               check=True, capture_output=True)
+                subprocess.run(["scarp", "complete", str(partial), "-o", str(completed), "--category", name,
+                                "--completion-only"], check=True, capture_output=True)
                 panels += [str(partial), f"{partial}+{completed}", f"{partial}+{truth}"]
                 titles += [f"{label}: partial", "SCARP (red)", "truth (red)"]
                 if j == 0:

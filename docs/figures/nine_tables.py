@@ -4,6 +4,7 @@
 
 Table I (generated test split): CD x 10^3 of every method, then SCARP's EMD and pose errors.
 Real objects: CD x 10^3 of SCARP, (c) and (a) on clean views, with outliers and with a table.
+"+ observed" is what ``scarp complete`` writes: the completion followed by the observed points.
 Then the classifier's confusion matrices, where their JSON is there.
 Averages are over the categories present, each category weighing the same.
 """
@@ -15,7 +16,8 @@ import sys
 from pathlib import Path
 
 CATEGORIES = ("bowl", "bottle", "can", "mug", "basket", "plane", "car", "chair", "watercraft")
-METHODS = (("scarp", "SCARP"), ("scarp+icp", "SCARP + ICP"), ("multistage", "(c)"), ("multistage+icp", "(c) + ICP"),
+METHODS = (("scarp", "SCARP"), ("scarp+icp", "SCARP + ICP"), ("scarp+icp+obs", "SCARP + ICP + observed"),
+           ("multistage", "(c)"), ("multistage+icp", "(c) + ICP"),
            ("naive", "(b)"), ("naive+icp", "(b) + ICP"), ("partial", "(a) partial"))
 POSE = (("emd_x1e2", "", "EMD × 10²"), ("rotation_deg", "_median", "rotation (°), median"),
         ("rotation_deg", "", "rotation (°), mean"), ("translation", "_median", "translation (/ s), median"))
@@ -66,8 +68,10 @@ def pose_table(runs: dict[str, dict]) -> str:
 
 def real_table(folder: Path) -> str:
     # Real meshes keep their own front, so only SCARP's up axis has a truth to compare with.
-    lines = ["| category (views) | corrupt | SCARP + ICP | (c) + ICP | (a) partial | SCARP / (a) "
-             "| SCARP EMD × 10² | SCARP + ICP z-axis (°), median |", "|---" * 8 + "|"]
+    methods = ("scarp+icp", "scarp+icp+obs", "multistage+icp", "partial")
+    lines = ["| category (views) | corrupt | SCARP + ICP | SCARP + ICP + observed | (c) + ICP | (a) partial "
+             "| SCARP / (a) | SCARP + observed / (a) | SCARP EMD × 10² | SCARP + ICP z-axis (°), median |",
+             "|---" * 10 + "|"]
     averages: dict[str, list] = {}
     for name in CATEGORIES:
         for corrupt in ("none", "outliers", "table"):
@@ -75,9 +79,9 @@ def real_table(folder: Path) -> str:
             if not path.is_file():
                 continue
             run = json.loads(path.read_text())
-            cells = [run.get(m, {}).get("cd_x1e3") for m in ("scarp+icp", "multistage+icp", "partial")]
-            ratio = cells[0] / cells[2] if cells[0] and cells[2] else None
-            row = [*cells, ratio, run["scarp"].get("emd_x1e2"), run["scarp+icp"].get("z_axis_deg_median")]
+            cells = [run.get(m, {}).get("cd_x1e3") for m in methods]
+            ratios = [cells[k] / cells[3] if cells[k] and cells[3] else None for k in (0, 1)]
+            row = [*cells, *ratios, run["scarp"].get("emd_x1e2"), run["scarp+icp"].get("z_axis_deg_median")]
             averages.setdefault(corrupt, []).append(row)
             lines.append(f"| {name} ({run['samples']}) | {corrupt} | " + " | ".join(map(_cell, row)) + " |")
     for corrupt, rows in averages.items():

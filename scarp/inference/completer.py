@@ -16,6 +16,9 @@ positions give the same completion up to that similarity transform. The
 network's completion is then moved rigidly onto the observed points (ICP,
 whose cut-off of half the input's RMS radius keeps far pairs from pulling),
 which corrects the pose by the same motion; ``refine=False`` skips it.
+``Completion.points`` is the network's completion; ``Completion.with_observed``
+adds the observed points it was made from, which is what ``scarp complete``
+writes.
 """
 
 from __future__ import annotations
@@ -71,6 +74,8 @@ class Completion:
         kept: (N,) bool, the input points taken for the object's (all of them without cleaning).
         plane: (4,) ``(n, d)``, ``x · n + d = 0``, of the support the cleaning removed, or None.
         probability: the classifier's probability of ``category`` under ``--category auto``, else None.
+        observed: (K, 3) the observed points the network's input was drawn from (cleaned, at the
+            training views' density, K <= 1,024 for the shipped models), in the input's frame and units.
     """
 
     points: np.ndarray
@@ -83,6 +88,13 @@ class Completion:
     kept: np.ndarray
     plane: np.ndarray | None = None
     probability: float | None = None
+    observed: np.ndarray | None = None
+
+    @property
+    def with_observed(self) -> np.ndarray:
+        """(M + K, 3) the completion followed by the observed points: what ``scarp complete`` writes.
+        Where the object was seen, the measured points are the better estimate of its surface."""
+        return self.points if self.observed is None else np.vstack([self.points, self.observed])
 
 
 class Completer:
@@ -210,7 +222,7 @@ class Completer:
         return Completion(points=points, canonical=out["canonical"][j], rotation=rotation,
                           translation=translation * extent + centre, scale=float(out["scale"][j] * extent),
                           category=self.category, score=explained_fraction(prepared.points, points),
-                          kept=prepared.kept, plane=prepared.plane)
+                          kept=prepared.kept, plane=prepared.plane, observed=prepared.points)
 
 
 @dataclass(frozen=True)

@@ -166,15 +166,28 @@ def _load_batch(batch: list[Item], format: str | None, sample: int | None, summa
     return loaded
 
 
+def written_points(result: Completion, cloud: np.ndarray, *, merge: bool = False,
+                   observed: bool = True) -> np.ndarray:
+    """What ``scarp complete`` writes for ``result``, the completion of ``cloud`` (N, 3): with
+    ``merge`` the completion and every point the cleaning kept, else with ``observed`` the completion
+    and the points the network saw, else the completion alone."""
+    if merge:
+        return np.vstack([result.points, cloud[result.kept]])
+    return result.with_observed if observed else result.points
+
+
 def complete_files(*, inputs: Sequence[str], out: str | None = None, category: str = "auto",
-                   weights: str | None = None, merge: bool = False, format: str | None = None,
-                   pose_json: bool = False, skip_existing: bool = False, overwrite: bool = False, glob: str = "*",
-                   sample: int | None = None, workers: int = 1, jobs: int = 0, refine: bool = True,
-                   clean: bool = True, ray: str | None = None,
+                   weights: str | None = None, merge: bool = False, observed: bool = True,
+                   format: str | None = None, pose_json: bool = False, skip_existing: bool = False,
+                   overwrite: bool = False, glob: str = "*", sample: int | None = None, workers: int = 1,
+                   jobs: int = 0, refine: bool = True, clean: bool = True, ray: str | None = None,
                    progress: Callable[[int], None] | None = None) -> Summary:
     """Complete every input and write one output each (see the module docstring).
 
-    ``out`` None writes each result where :func:`default_output` says.
+    ``out`` None writes each result where :func:`default_output` says. Each output is the
+    completion followed by the observed points the network saw (:attr:`Completion.with_observed`);
+    ``observed=False`` writes the completion alone, ``merge`` adds every input point the cleaning
+    kept instead.
     ``workers`` threads read the files of each batch in parallel. ``jobs``
     processes complete batches side by side (0: one per core; a single batch,
     stdin and stdout stay in this process). ``ray`` (``local``, ``auto`` or
@@ -225,12 +238,13 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
 
         complete_on_ray(address=ray, items=pending, target=target, summary=summary, progress=progress,
                         category=category, weights=weights, refine=refine, clean=clean, format=format,
-                        sample=sample, merge=merge, pose_json=pose_json)
+                        sample=sample, merge=merge, observed=observed, pose_json=pose_json)
         return summary
     batches = list(_batches(pending))
     jobs = min(jobs or _cores(), len(batches))
     options = dict(category=category, weights=weights, refine=refine, clean=clean)
-    writing = dict(format=format, sample=sample, merge=merge, pose_json=pose_json, workers=workers)
+    writing = dict(format=format, sample=sample, merge=merge, observed=observed, pose_json=pose_json,
+                   workers=workers)
     if jobs > 1 and out != "-" and not any(item.source == "-" for item in pending):
         _complete_in_processes(batches, jobs, summary, options=options, writing=writing, target=target,
                                progress=progress)
@@ -295,7 +309,8 @@ def _worker_batch(task: tuple) -> Summary:
 
 
 def _complete_batch(batch: list[Item], models: Sequence[Completer], summary: Summary, *, target: Callable,
-                    format: str | None, sample: int | None, merge: bool, pose_json: bool, workers: int = 1) -> None:
+                    format: str | None, sample: int | None, merge: bool, pose_json: bool, observed: bool = True,
+                    workers: int = 1) -> None:
     from scarp.io import write_points
     from scarp.io.atomic import atomic_write
 
@@ -318,7 +333,7 @@ def _complete_batch(batch: list[Item], models: Sequence[Completer], summary: Sum
     for (item, cloud), result in zip(loaded, results):
         if result is None:
             continue
-        points = np.vstack([result.points, cloud[result.kept]]) if merge else result.points
+        points = written_points(result, cloud, merge=merge, observed=observed)
         path = target(item)
         try:
             if path != "-":

@@ -55,11 +55,11 @@ def _workers(ray) -> int:
 class _CompleteActor:
     """Holds the models; completes and writes the files of each block it is given."""
 
-    def __init__(self, *, category, weights, refine, clean, format, sample, merge, pose_json):
+    def __init__(self, *, category, weights, refine, clean, format, sample, merge, observed, pose_json):
         from scarp.inference.files import completers
 
         self.models = completers(category=category, weights=weights, refine=refine, clean=clean)
-        self.options = dict(format=format, sample=sample, merge=merge, pose_json=pose_json)
+        self.options = dict(format=format, sample=sample, merge=merge, observed=observed, pose_json=pose_json)
 
     def __call__(self, block: dict) -> dict:
         import numpy as np

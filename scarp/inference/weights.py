@@ -35,17 +35,27 @@ def sha256_of(path: str | os.PathLike) -> str:
 
 
 def load_run(folder: str | os.PathLike):
-    """The model of a run folder (``config.json`` + ``model.safetensors``), in eval mode, and its config."""
+    """The model of a run folder (``config.json`` + ``model.safetensors``), or of installed weights
+    (a card or its ``.safetensors``, float16 loaded as float32), in eval mode, and its run config
+    (for a card: ``kind``, ``category``, ``model``, ``options`` and ``data_recipe`` from it)."""
     from safetensors.torch import load_file
 
     from scarp.model import ScarpConfig, build_model
 
     run = Path(folder)
-    if not (run / "config.json").is_file() or not (run / "model.safetensors").is_file():
-        raise ScarpError(f"{folder}: needs config.json and model.safetensors, as `scarp train` writes them")
-    saved = json.loads((run / "config.json").read_text())
+    if run.is_file():
+        card = read_card(run)
+        saved = dict(kind=card["kind"], category=card.get("category"), model=card["config"],
+                     options=card.get("training", {}).get("options", {}), data_recipe=card["data"]["recipe"])
+        state = {k: v.float() if v.is_floating_point() else v for k, v in load_file(card["path"]).items()}
+    else:
+        if not (run / "config.json").is_file() or not (run / "model.safetensors").is_file():
+            raise ScarpError(f"{folder}: needs config.json and model.safetensors, as `scarp train` writes them, "
+                             "or give a weights card")
+        saved = json.loads((run / "config.json").read_text())
+        state = load_file(str(run / "model.safetensors"))
     model = build_model(saved["kind"], ScarpConfig.from_dict(saved["model"]))
-    model.load_state_dict(load_file(str(run / "model.safetensors")))
+    model.load_state_dict(state)
     return model.eval(), saved
 
 

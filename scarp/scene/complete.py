@@ -8,7 +8,8 @@ other (``reach`` point spacings) are completed as one; where that one
 completion explains their points nearly as well as their own two do
 (``join``), they are one object. Pieces further apart are tried too where
 one lies in the ball that holds the other's completion, or nearer than
-that ball's radius. Two objects do not fit one shape, so the joint
+that ball's radius; pieces that each lie in the other's ball are one
+object outright. Two objects do not fit one shape, so the joint
 completion explains much less of them. Nearest pairs go first, until
 no pair joins. Where the scene has a table, tabletop categories then get
 the gravity prior of :mod:`scarp.scene.gravity`.
@@ -56,7 +57,7 @@ class SceneResult:
 
 def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True, join: float = 0.8,
                    reach: float = 20.0, within: float = 0.85, join_within: float = 0.5, join_far: float = 0.9,
-                   seed: int = 0, min_points: int = 64) -> SceneResult:
+                   nested: float = 0.95, seed: int = 0, min_points: int = 64) -> SceneResult:
     """Segment a scene and complete each object.
 
     Args:
@@ -71,6 +72,9 @@ def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True
             that the object reaches there.
         join_far: the multiple needed by pieces further apart than ``reach`` but nearer than the
             radius of either's :func:`completed_ball`.
+        nested: where a share ``nested`` of each piece lies in the other's completed ball, they are
+            one object whatever the joint completion explains: each piece's shape prior already
+            holds the other (the walls of a basket whose floor went with the table).
         seed, min_points: as in :func:`~scarp.scene.segment.segment_scene`.
     """
     from scarp.data.shapes import CATEGORIES
@@ -85,7 +89,7 @@ def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True
         return SceneResult(segmentation.plane, [], segmentation.dropped)
     completions = best_completions(models, [points[p] for p in pieces])
     objects = _join_pieces(points, pieces, completions, models, reach=reach * segmentation.spacing, join=join,
-                           within=within, join_within=join_within, join_far=join_far)
+                           within=within, join_within=join_within, join_far=join_far, nested=nested)
     result = []
     for indices, completion in objects:
         stood = False
@@ -98,8 +102,8 @@ def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True
 
 
 def _join_pieces(points: np.ndarray, pieces: list[np.ndarray], completions: list[Completion], models: Sequence, *,
-                 reach: float, join: float, within: float, join_within: float,
-                 join_far: float) -> list[tuple[np.ndarray, Completion]]:
+                 reach: float, join: float, within: float, join_within: float, join_far: float,
+                 nested: float) -> list[tuple[np.ndarray, Completion]]:
     """Pieces joined, nearest pairs first, while one completion explains a pair nearly as well as its two
     do (:func:`complete_scene` says how nearly)."""
     from scipy.spatial import cKDTree
@@ -119,8 +123,10 @@ def _join_pieces(points: np.ndarray, pieces: list[np.ndarray], completions: list
                     continue
                 gap = float(trees[i].query(points[groups[j][0]], k=1)[0].min())
                 (ci, ri), (cj, rj) = balls[i], balls[j]
-                inside = max(_inside(points[groups[j][0]], ci, ri), _inside(points[groups[i][0]], cj, rj))
-                if inside >= within:
+                shares = (_inside(points[groups[j][0]], ci, ri), _inside(points[groups[i][0]], cj, rj))
+                if min(shares) >= nested:
+                    pairs.append((gap, i, j, key, 0.0))
+                elif max(shares) >= within:
                     pairs.append((gap, i, j, key, join_within))
                 elif gap <= reach:
                     pairs.append((gap, i, j, key, join))

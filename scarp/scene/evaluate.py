@@ -4,8 +4,9 @@ Each true object is matched to the found object holding most of its
 points. A true object nobody holds is missed; a found object matched to no
 true object (a second piece of one, or a piece of table) is spurious. For a
 matched object: whether its category is right, and the CD-L2 x 10³ (both
-clouds divided by the true scale, as in the conventions) of its completion
-and of its observed points against its full truth.
+clouds divided by the true scale, as in the conventions) of its completion,
+of what ``object_NN`` files hold (the completion and its observed points) and
+of its observed points against its full truth.
 """
 
 from __future__ import annotations
@@ -46,8 +47,9 @@ def evaluate_scenes(*, folder: str | os.PathLike, models: Sequence, limit: int =
 
     Returns:
         ``scenes``, ``objects``, ``found`` and ``spurious`` (shares of the true and of the found
-        objects), ``category_accuracy``, ``cd_x1e3`` and ``observed_cd_x1e3`` (means over the
-        matched objects), ``cd_ratio`` (their ratio), ``seconds_per_scene`` and ``per_category``.
+        objects), ``category_accuracy``, ``cd_x1e3``, ``written_cd_x1e3`` (completion and observed
+        points) and ``observed_cd_x1e3`` (means over the matched objects), ``cd_ratio`` and
+        ``written_cd_ratio`` (over the observed one), ``seconds_per_scene`` and ``per_category``.
     """
     from scarp.data.scene import load_scene
     from scarp.metrics import chamfer_distance
@@ -72,6 +74,7 @@ def evaluate_scenes(*, folder: str | os.PathLike, models: Sequence, limit: int =
             full = np.asarray(truth["full"], dtype=np.float64) / s
             rows.append(dict(category=truth["category"], right=found.completion.category == truth["category"],
                              cd=1e3 * chamfer_distance(found.completion.points / s, full),
+                             written=1e3 * chamfer_distance(found.completion.with_observed / s, full),
                              observed=1e3 * chamfer_distance(scene.points[found.indices].astype(np.float64) / s, full),
                              upright=found.upright))
         if progress:
@@ -79,8 +82,10 @@ def evaluate_scenes(*, folder: str | os.PathLike, models: Sequence, limit: int =
 
     def summary(selected: list[dict]) -> dict:
         cd, observed = np.mean([r["cd"] for r in selected]), np.mean([r["observed"] for r in selected])
+        written = np.mean([r["written"] for r in selected])
         return dict(matched=len(selected), category_accuracy=float(np.mean([r["right"] for r in selected])),
                     cd_x1e3=float(cd), observed_cd_x1e3=float(observed), cd_ratio=float(cd / observed),
+                    written_cd_x1e3=float(written), written_cd_ratio=float(written / observed),
                     upright=float(np.mean([r["upright"] for r in selected])))
 
     if not rows:

@@ -2,8 +2,10 @@
 
 One scene (a file or ``-``) fills the folder ``out`` itself; the scenes of a
 folder input each fill ``out/<path of the scene without its suffix>/``. A
-scene's folder holds ``object_NN<suffix>`` (each completion, in the scene's
-frame and units), ``scene.json`` and, with ``merge``, ``scene_completed<suffix>``.
+scene's folder holds ``object_NN<suffix>`` (each completion followed by the
+object's observed points at the training density, as ``scarp complete`` writes
+it, or with ``observed=False`` the completion alone; in the scene's frame and
+units), ``scene.json`` and, with ``merge``, ``scene_completed<suffix>``.
 It is written whole into a temporary folder beside it, then renamed, so an
 error leaves nothing half-written.
 """
@@ -57,7 +59,7 @@ def scene_record(source: str, result, suffix: str) -> dict:
 
 
 def _write_scene(folder: Path, points: np.ndarray, result, record: dict, *, suffix: str, format: str | None,
-                 merge: bool, overwrite: bool) -> None:
+                 merge: bool, overwrite: bool, observed: bool = True) -> None:
     from scarp.io import write_points
 
     if folder.exists() and (not folder.is_dir() or any(folder.iterdir())) and not overwrite:
@@ -66,7 +68,8 @@ def _write_scene(folder: Path, points: np.ndarray, result, record: dict, *, suff
     temporary = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}.", suffix=".tmp"))
     try:
         for k, found in enumerate(result.objects):
-            write_points(temporary / f"object_{k:02d}{suffix}", found.completion.points, format=format)
+            completion = found.completion.with_observed if observed else found.completion.points
+            write_points(temporary / f"object_{k:02d}{suffix}", completion, format=format)
         if merge:
             everything = np.vstack([points] + [found.completion.points for found in result.objects])
             write_points(temporary / f"scene_completed{suffix}", everything, format=format)
@@ -100,8 +103,8 @@ def _scenes(items: Sequence, format: str | None, sample: int | None, summary: Su
 
 
 def complete_scenes(*, inputs: Sequence[str], out: str, category: str = "auto", weights: str | None = None,
-                    merge: bool = False, format: str | None = None, glob: str = "*", sample: int | None = None,
-                    refine: bool = True, gravity: bool = True, overwrite: bool = False,
+                    merge: bool = False, observed: bool = True, format: str | None = None, glob: str = "*",
+                    sample: int | None = None, refine: bool = True, gravity: bool = True, overwrite: bool = False,
                     progress: Callable[[int], None] | None = None) -> Summary:
     """Complete every object of every scene and write each scene's folder (see the module docstring)."""
     from scarp.inference.files import output_suffix
@@ -124,7 +127,7 @@ def complete_scenes(*, inputs: Sequence[str], out: str, category: str = "auto", 
             _notes(item.source, result, summary)
             record = scene_record(item.source, result, suffix)
             _write_scene(folder, points, result, record, suffix=suffix, format=format, merge=merge,
-                         overwrite=overwrite)
+                         overwrite=overwrite, observed=observed)
         except ScarpError as error:
             summary.failures.append((item.source, str(error)))
         else:

@@ -19,7 +19,9 @@ Baselines have no canonical frame or pose, so only the posed metrics apply.
 
 With ``refine``, every learned method is also scored after the rigid ICP
 refinement that ``scarp complete`` applies (rows ``<method>+icp``), with the
-same cut-off for all. With ``flips``, SCARP's refinement in a category with
+same cut-off for all, and with the observed points that ``scarp complete`` adds
+to its output by default (rows ``<method>+icp+obs``: the completion plus the
+cleaned view at the training density). With ``flips``, SCARP's refinement in a category with
 a front also starts from the other front (a half turn about the predicted
 up axis) and keeps the start that explains the observed points better; it
 is off by default, as in ``scarp complete`` (docs/results.md says why).
@@ -112,7 +114,8 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
     symmetric, two_fold = meta["symmetry"] == "continuous-z", meta["symmetry"] == "2-fold-z"
     frame_free = meta["symmetry"] != "none" or not flips
     learned = list(networks)
-    names = ["scarp", "partial", *learned[1:]] + ([f"{name}+icp" for name in learned] if refine else [])
+    names = ["scarp", "partial", *learned[1:]] + (
+        [f"{name}+icp{obs}" for name in learned for obs in ("", "+obs")] if refine else [])
     rows: dict[str, list[dict]] = {name: [] for name in names}
     rng = np.random.default_rng(0)
     for start in range(0, count, batch):
@@ -143,15 +146,19 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
                     variants.append(("+icp", *motion))
                 for suffix, fix, shift in variants:
                     points = ((posed[name][j] @ fix.T + shift) * extent + centre) / s
-                    row = dict(cd_x1e3=1e3 * chamfer_distance(points, truth),
-                               fscore=fscore(points, truth, threshold=0.01))
-                    if name == "scarp":
-                        z, geodesic = rotation_errors(fix @ out["rotation"][j], records["rotation"][k],
-                                                      two_fold=two_fold)
-                        translation = (out["translation"][j] @ fix.T + shift) * extent + centre
-                        row.update(pose, rotation_deg=z if symmetric else geodesic, z_axis_deg=z,
-                                   translation=float(np.linalg.norm(translation - records["translation"][k]) / s))
-                    rows[name + suffix].append(row)
+                    outputs = [(suffix, points)]
+                    if suffix:
+                        outputs.append((suffix + "+obs", np.vstack([points, prepared[j].points / s])))
+                    for label, output in outputs:
+                        row = dict(cd_x1e3=1e3 * chamfer_distance(output, truth),
+                                   fscore=fscore(output, truth, threshold=0.01))
+                        if name == "scarp":
+                            z, geodesic = rotation_errors(fix @ out["rotation"][j], records["rotation"][k],
+                                                          two_fold=two_fold)
+                            translation = (out["translation"][j] @ fix.T + shift) * extent + centre
+                            row.update(pose, rotation_deg=z if symmetric else geodesic, z_axis_deg=z,
+                                       translation=float(np.linalg.norm(translation - records["translation"][k]) / s))
+                        rows[name + label].append(row)
             partial = views[j] / s
             rows["partial"].append(dict(cd_x1e3=1e3 * chamfer_distance(partial, truth),
                                         fscore=fscore(partial, truth, threshold=0.01)))

@@ -59,6 +59,7 @@ def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.Pa
         config=saved["model"],
         symmetry=saved["symmetry"], data=dict(recipe=saved["data_recipe"]),
         training=dict(options=saved["options"], init=saved.get("init"), steps=rows[-1]["step"],
+                      kept_step=rows[-1].get("kept", rows[-1]["step"]),
                       minutes=max(row.get("minutes", 0.0) for row in rows)),
         evaluation=evaluation, evaluations=[evaluation, *more],
     )

@@ -3,7 +3,9 @@
 A run folder holds ``config.json`` (model config, data, options), ``log.jsonl``
 (one object per logged step, validation included), ``checkpoint.pt`` (model,
 optimiser, step, RNG state; loaded with ``weights_only=True``) and, at the
-end, ``model.safetensors``.
+end, ``model.safetensors``: the last weights, or with ``keep_best`` those of the
+validation with the lowest posed CD (``best.safetensors`` holds them meanwhile,
+and the checkpoint their CD, so a resumed run competes with its earlier best).
 """
 
 from __future__ import annotations
@@ -37,6 +39,9 @@ class TrainOptions:
         target: what the generator learns to output: ``full`` (shape completion) or ``partial``
             (the ablation "w/o SC" of Table II: auto-encode the observed points, while the pose
             heads keep their own losses).
+        keep_best: ship the weights of the best validation (lowest posed CD, the final one
+            included) rather than the last; validation is of ``val_samples`` samples of the
+            validation split, never of the test split.
     """
 
     batch: int = 16
@@ -51,6 +56,7 @@ class TrainOptions:
     device: str = "cpu"
     posed_weight: float = 4.0
     target: str = "full"
+    keep_best: bool = False
 
 
 def _prepared_view(args) -> np.ndarray:
@@ -161,8 +167,8 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         raise ScarpError(f"{data} holds {meta['category']} records, not {category}")
     if options.device == "cuda" and not torch.cuda.is_available():
         raise ScarpError("--device cuda: no CUDA device is available to torch here")
-    if options.batch < 1 or options.lr <= 0 or options.max_minutes <= 0:
-        raise ScarpError("--batch, --lr and --max-minutes must be positive")
+    if options.batch < 1 or options.lr <= 0 or options.max_minutes <= 0 or options.val_every < 1:
+        raise ScarpError("--batch, --lr, --max-minutes and --val-every must be positive")
     if options.target not in ("full", "partial"):
         raise ScarpError(f"--target must be full or partial, not {options.target!r}")
     if options.target != "full" and kind != "scarp":
@@ -181,7 +187,8 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         kind = saved["kind"]
         # Runs from before the posed loss existed resume without it.
         options = TrainOptions(**{"posed_weight": 0.0, **saved["options"], "max_minutes": options.max_minutes,
-                                  "max_steps": options.max_steps, "device": options.device})
+                                  "max_steps": options.max_steps, "device": options.device,
+                                  "keep_best": options.keep_best or saved["options"].get("keep_best", False)})
     else:
         if run.exists() and any(run.iterdir()):
             raise ScarpError(f"{out}: is not empty; pass --resume to continue the run there")
@@ -199,12 +206,14 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
     model = build_model(kind, config).to(device)
     optimiser = torch.optim.Adam(model.parameters(), lr=options.lr)
     step = 0
+    best = dict(cd=float("inf"), step=-1)
     rng = np.random.default_rng(options.seed)
     if resume:
         state = torch.load(checkpoint_path, map_location=device, weights_only=True)
         model.load_state_dict(state["model"])
         optimiser.load_state_dict(state["optimiser"])
         step = int(state["step"])
+        best = dict(cd=float(state.get("best_cd", float("inf"))), step=int(state.get("best_step", -1)))
         rng = np.random.default_rng([options.seed, step])
     else:
         if start_state is not None:
@@ -222,9 +231,27 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
 
     def save() -> None:
         temporary = checkpoint_path.with_suffix(".tmp")
-        torch.save(dict(model=model.state_dict(), optimiser=optimiser.state_dict(), step=step), temporary)
+        torch.save(dict(model=model.state_dict(), optimiser=optimiser.state_dict(), step=step,
+                        best_cd=best["cd"], best_step=best["step"]), temporary)
         os.replace(temporary, checkpoint_path)
 
+    def write_weights(path: Path) -> None:
+        from safetensors.torch import save_file
+
+        temporary = path.with_suffix(".tmp")
+        save_file({k: v.contiguous().cpu() for k, v in model.state_dict().items()}, str(temporary))
+        os.replace(temporary, path)
+
+    def validated() -> dict:
+        result = validate(model, val_split, options.val_samples)
+        if options.keep_best and result["posed_cd_x1e3"] < best["cd"]:
+            best.update(cd=result["posed_cd_x1e3"], step=step)
+            write_weights(run / "best.safetensors")
+        return result
+
+    if options.keep_best and init and step == 0:
+        # The weights fine-tuned from compete too: a run that only got worse ships them unchanged.
+        log.write(json.dumps({"step": 0, "minutes": 0.0, "val": validated()}) + "\n")
     try:
         while True:
             elapsed = (time.monotonic() - start) / 60
@@ -251,7 +278,7 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
                 if progress:
                     progress(step, row)
             if step % options.val_every == 0:
-                metrics = validate(model, val_split, options.val_samples)
+                metrics = validated()
                 log.write(json.dumps({"step": step, "minutes": round(elapsed, 3), "val": metrics}) + "\n")
                 log.flush()
             if time.monotonic() - last_checkpoint > 60 * options.checkpoint_minutes:
@@ -260,13 +287,19 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
     finally:
         save()
         log.close()
-    metrics = validate(model, val_split, options.val_samples)
+    metrics = validated()
+    save()
     with open(run / "log.jsonl", "a") as log:
         log.write(json.dumps({"step": step, "final": True, "val": metrics}) + "\n")
-    from safetensors.torch import save_file
+    if options.keep_best and best["step"] != step and (run / "best.safetensors").is_file():
+        from safetensors.torch import load_file
 
-    save_file({k: v.contiguous().cpu() for k, v in model.state_dict().items()}, str(run / "model.safetensors"))
-    return dict(metrics, step=step)
+        model.load_state_dict(load_file(str(run / "best.safetensors")))
+        metrics = validate(model, val_split, options.val_samples)
+        with open(run / "log.jsonl", "a") as log:
+            log.write(json.dumps({"step": step, "kept": best["step"], "val": metrics}) + "\n")
+    write_weights(run / "model.safetensors")
+    return dict(metrics, step=step, kept_step=best["step"] if options.keep_best else step)
 
 
 def _initial_weights(source: str):
