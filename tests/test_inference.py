@@ -97,6 +97,17 @@ def test_refinement_is_a_rigid_motion_of_the_network_output(env):
     assert refined.scale == raw.scale
 
 
+def test_clouds_prepared_together_are_prepared_as_alone():
+    from scarp.inference.completer import prepare_input, prepare_inputs
+
+    clouds = [_cloud(11, 300), _cloud(12, 2000), _cloud(13, 100), _cloud(14, 700)]
+    together = prepare_inputs(clouds, size=128, view_points=1024)
+    for cloud, prepared in zip(clouds, together):
+        alone = prepare_input(cloud, size=128, view_points=1024)
+        assert np.array_equal(prepared.local, alone.local) and np.array_equal(prepared.points, alone.points)
+    assert together[2].local.shape == (128, 3)  # fewer points than the network takes: some repeat
+
+
 def test_batches_and_sizes(env):
     completer = Completer.from_pretrained("mug")
     results = completer.complete([_cloud(2, 64), _cloud(3, 1000)])

@@ -121,6 +121,31 @@ def test_building_the_model_does_not_import_dynamo():
     assert result.stdout.split() == ["False", "torch.compiler"]
 
 
+def _naive_farthest_points(points: np.ndarray, count: int) -> list[int]:
+    """Farthest-point sampling one point at a time, in float64, as its definition reads."""
+    chosen = [int(np.argmax(np.linalg.norm(points - points.mean(axis=0), axis=1)))]
+    while len(chosen) < count:
+        nearest = np.min([((points - points[c]) ** 2).sum(axis=1) for c in chosen], axis=0)
+        chosen.append(int(np.argmax(nearest)))
+    return chosen
+
+
+def test_farthest_point_sampling_of_rows_of_different_sizes_is_each_rows_own():
+    rng = np.random.default_rng(3)
+    rows = [rng.normal(size=(n, 3)) * [3.0, 2.0, 1.0] for n in (40, 64, 51)]
+    lengths = torch.tensor([len(r) for r in rows])
+    padded = torch.zeros(3, 64, 3, dtype=torch.float64)
+    for j, r in enumerate(rows):
+        padded[j, : len(r)] = torch.from_numpy(r)
+    padded[0, 40:] = 100.0  # padding far away is never chosen
+    batch = farthest_point_sample(padded, 25, lengths)
+    for j, r in enumerate(rows):
+        assert batch[j].tolist() == _naive_farthest_points(r, 25)
+        assert torch.equal(batch[j], farthest_point_sample(torch.from_numpy(r)[None], 25)[0])
+    with pytest.raises(ValueError, match="cannot sample 41 of 40"):
+        farthest_point_sample(padded, 41, lengths)
+
+
 def test_farthest_point_sampling_commutes_with_rotation():
     rng = np.random.default_rng(3)
     x = torch.from_numpy(rng.normal(size=(2, 100, 3)))

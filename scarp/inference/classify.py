@@ -139,12 +139,11 @@ class AutoCompleter:
         """As :meth:`Completer.complete`; each completion's ``probability`` is its category's."""
         from dataclasses import replace
 
-        from scarp.inference.completer import prepare_input
+        from scarp.inference.completer import prepare_inputs
 
         single = isinstance(points, np.ndarray) and points.ndim == 2
         clouds = [points] if single else list(points)
-        prepared = [prepare_input(cloud, size=self.input_points, view_points=self.view_points, clean=self.clean,
-                                  name=f"cloud {k}") for k, cloud in enumerate(clouds)]
+        prepared = prepare_inputs(clouds, size=self.input_points, view_points=self.view_points, clean=self.clean)
         choices = self.candidates(self.classifier.probabilities(np.stack([p.local for p in prepared])))
         best: list = [None] * len(clouds)
         for category in sorted({name for options in choices for name, _ in options}):

@@ -187,12 +187,10 @@ class Completer:
         Raises:
             ScarpError: fewer than 64 points, all points identical, or non-finite values.
         """
-        import torch
-
         single = isinstance(points, np.ndarray) and points.ndim == 2
         clouds = [points] if single else list(points)
-        prepared = [prepare_input(cloud, size=self.model.config.input_points, view_points=self.view_points,
-                                  clean=self.clean, name=f"cloud {k}") for k, cloud in enumerate(clouds)]
+        prepared = prepare_inputs(clouds, size=self.model.config.input_points, view_points=self.view_points,
+                                  clean=self.clean)
         results = self.complete_prepared(prepared)
         return results[0] if single else results
 
@@ -259,10 +257,43 @@ def prepare_input(cloud: np.ndarray, *, size: int, view_points: int = TRAINING_V
     Raises:
         ScarpError: fewer than 64 points, all points identical, or non-finite values.
     """
+    return prepare_inputs([cloud], size=size, view_points=view_points, clean=clean, names=[name])[0]
+
+
+def prepare_inputs(clouds: Sequence[np.ndarray], *, size: int, view_points: int = TRAINING_VIEW_POINTS,
+                   clean: bool = True, names: Sequence[str] | None = None) -> list[Prepared]:
+    """:func:`prepare_input` of each cloud (N_k, 3), its farthest-point sampling run for all the clouds
+    as one batch: each gets the points it would get alone, and the sampling's step-by-step loop, most
+    of the cost of preparing a small cloud, runs once. ``names`` default to ``cloud <k>``."""
+    import torch
+
+    from scarp.model.ops import farthest_point_sample
+
+    names = list(names) if names is not None else [f"cloud {k}" for k in range(len(clouds))]
+    staged = [_normalised(cloud, view_points=view_points, clean=clean, name=name) for cloud, name in zip(clouds, names)]
+    local = [stage[0] for stage in staged]
+    dense = [k for k, points in enumerate(local) if len(points) > size]
+    if dense:
+        lengths = torch.tensor([len(local[k]) for k in dense])
+        padded = torch.zeros(len(dense), int(lengths.max()), 3, dtype=local[dense[0]].dtype)
+        for row, k in enumerate(dense):
+            padded[row, : len(local[k])] = local[k]
+        for row, index in zip(dense, farthest_point_sample(padded, size, lengths)):
+            local[row] = local[row][index]
+    for k, points in enumerate(local):
+        if len(points) < size:
+            # Too few points: repeat some; FPS order keeps the spread even.
+            order = farthest_point_sample(points[None], len(points))[0]
+            local[k] = points[order[np.arange(size) % len(points)]]
+    return [Prepared(points.numpy(), *stage[1:]) for points, stage in zip(local, staged)]
+
+
+def _normalised(cloud: np.ndarray, *, view_points: int, clean: bool, name: str):
+    """The steps of :func:`prepare_input` before the sampling: ``(local, points, centre, extent, kept,
+    plane)`` with ``local`` the (K, 3) float32 tensor ``(points − centre) / extent``."""
     import torch
 
     from scarp.geometry import clean_cloud
-    from scarp.model.ops import farthest_point_sample, gather
 
     cloud = np.asarray(cloud, dtype=np.float64)
     if cloud.ndim != 2 or cloud.shape[1] != 3:
@@ -282,11 +313,5 @@ def prepare_input(cloud: np.ndarray, *, size: int, view_points: int = TRAINING_V
     extent = float(np.sqrt(((cloud - centre) ** 2).sum(axis=1).mean()))
     if not extent > 1e-12 * max(1.0, np.abs(centre).max()):
         raise ScarpError(f"{name}: all points are identical; there is no shape to complete")
-    local = torch.from_numpy(((cloud - centre) / extent).astype(np.float32))[None]
-    if len(cloud) > size:
-        local = gather(local, farthest_point_sample(local, size))
-    elif len(cloud) < size:
-        # Too few points: repeat some; FPS order keeps the spread even.
-        order = farthest_point_sample(local, len(cloud))[0]
-        local = local[:, order[np.arange(size) % len(cloud)]]
-    return Prepared(local[0].numpy(), cloud, centre, extent, kept, plane)
+    local = torch.from_numpy(((cloud - centre) / extent).astype(np.float32))
+    return local, cloud, centre, extent, kept, plane

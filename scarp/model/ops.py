@@ -22,27 +22,37 @@ def normalise(points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.T
     return centre, extent, (points - centre[:, None]) / extent[:, None, None]
 
 
-def farthest_point_sample(points: torch.Tensor, count: int) -> torch.Tensor:
+def farthest_point_sample(points: torch.Tensor, count: int, lengths: torch.Tensor | None = None) -> torch.Tensor:
     """Indices of ``count`` points chosen by farthest-point sampling.
 
     It starts from the point farthest from the centroid, so the choice
     commutes with rotations and translations of the input (ties aside).
+    With ``lengths``, rows of different sizes run as one batch: each row
+    gets the indices it would get alone.
 
     Args:
         points: (B, N, 3).
-        count: M <= N.
+        count: M <= N (<= every length).
+        lengths: (B,) int64, the points of each row (the rest is padding, never chosen); default N.
 
     Returns:
         (B, M) int64 indices.
     """
     b, n, _ = points.shape
-    if count > n:
-        raise ValueError(f"cannot sample {count} of {n} points")
+    if count > (n if lengths is None else int(lengths.min())):
+        raise ValueError(f"cannot sample {count} of {n if lengths is None else int(lengths.min())} points")
     with torch.no_grad():
-        centred = points - points.mean(dim=1, keepdim=True)
-        chosen = torch.empty(b, count, dtype=torch.long, device=points.device)
-        current = centred.norm(dim=-1).argmax(dim=1)
         nearest = torch.full((b, n), float("inf"), dtype=points.dtype, device=points.device)
+        if lengths is None:
+            start = (points - points.mean(dim=1, keepdim=True)).norm(dim=-1)
+        else:
+            padding = torch.arange(n, device=points.device)[None] >= lengths[:, None]
+            # Each row's centroid over its own points, computed as for the row alone.
+            centres = torch.stack([points[j, :length].mean(dim=0) for j, length in enumerate(lengths.tolist())])
+            start = (points - centres[:, None]).norm(dim=-1).masked_fill(padding, float("-inf"))
+            nearest = nearest.masked_fill(padding, float("-inf"))
+        chosen = torch.empty(b, count, dtype=torch.long, device=points.device)
+        current = start.argmax(dim=1)
         rows = torch.arange(b, device=points.device)
         for k in range(count):
             chosen[:, k] = current

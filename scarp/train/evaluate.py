@@ -87,7 +87,7 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
 
     from scarp.data.records import load_split, read_meta
     from scarp.geometry import align_to_observed
-    from scarp.inference.completer import prepare_input, training_view_points
+    from scarp.inference.completer import prepare_inputs, training_view_points
     from scarp.inference.weights import load_run
     from scarp.metrics import chamfer_distance, earth_movers_distance, fscore
     from scarp.train.loop import canonical_partial
@@ -122,8 +122,7 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
         index = np.arange(start, min(start + batch, count))
         views = [corrupted(records["partial"][k].astype(np.float64), corrupt, np.random.default_rng([7, k]))
                  for k in index]
-        prepared = [prepare_input(view, size=network.config.input_points, view_points=view_points, clean=clean)
-                    for view in views]
+        prepared = prepare_inputs(views, size=network.config.input_points, view_points=view_points, clean=clean)
         inputs = torch.from_numpy(np.stack([p.local for p in prepared]))
         with torch.no_grad():
             out = {k: v.double().numpy() for k, v in network(inputs).items()}
