@@ -39,8 +39,9 @@ def farthest_point_sample(points: torch.Tensor, count: int, lengths: torch.Tenso
         (B, M) int64 indices.
     """
     b, n, _ = points.shape
-    if count > (n if lengths is None else int(lengths.min())):
-        raise ValueError(f"cannot sample {count} of {n if lengths is None else int(lengths.min())} points")
+    available = n if lengths is None else int(lengths.min())
+    if count > available:
+        raise ValueError(f"cannot sample {count} of {available} points")
     with torch.no_grad():
         nearest = torch.full((b, n), float("inf"), dtype=points.dtype, device=points.device)
         if lengths is None:
