@@ -41,44 +41,35 @@ def main() -> None:
         else:
             for k in range(args.files):
                 shutil.copy(args.example, scans / f"scan_{k:05d}.ply")
-        start = time.perf_counter()
-        subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out")), "--category", args.category],
-                       check=True, capture_output=True)
-        seconds = time.perf_counter() - start
+        out = Path(folder)
+        seconds = _timed("scarp", "complete", scans, "-o", out / "out", "--category", args.category)
         print(f"folder of {args.files}: {seconds:.1f} s, {args.files / seconds:.1f} files/s (target 30)")
         if args.auto:
-            start = time.perf_counter()
-            subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out_auto")), "--category", "auto"],
-                           check=True, capture_output=True)
-            auto = time.perf_counter() - start
+            auto = _timed("scarp", "complete", scans, "-o", out / "out_auto", "--category", "auto")
             print(f"the same with --category auto: {auto:.1f} s, {args.files / auto:.1f} files/s "
                   f"({seconds / auto:.2f}x --category {args.category})")
-            start = time.perf_counter()
-            subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out_auto_1")), "--category",
-                            "auto", "--jobs", "1"], check=True, capture_output=True)
-            alone = time.perf_counter() - start
+            alone = _timed("scarp", "complete", scans, "-o", out / "out_auto_1", "--category", "auto", "--jobs", "1")
             print(f"--category auto in one process (--jobs 1): {alone:.1f} s, {args.files / alone:.1f} files/s "
                   f"({alone / auto:.2f}x slower than the default --jobs)")
-            start = time.perf_counter()
-            subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out_auto_only")), "--category",
-                            "auto", "--completion-only"], check=True, capture_output=True)
-            only = time.perf_counter() - start
+            only = _timed("scarp", "complete", scans, "-o", out / "out_auto_only", "--category", "auto",
+                          "--completion-only")
             print(f"--category auto --completion-only (no observed points written): {only:.1f} s, "
-                  f"{args.files / only:.1f} files/s ({auto / only:.2f}x the time of the default)")
+                  f"{args.files / only:.1f} files/s (the default takes {auto / only:.2f}x its time)")
         if args.ray:
-            start = time.perf_counter()
-            subprocess.run(["scarp", "complete", str(scans), "-o", str(Path(folder, "out_ray")), "--category",
-                            args.category, "--ray", "local"], check=True, capture_output=True)
-            on_ray = time.perf_counter() - start
+            on_ray = _timed("scarp", "complete", scans, "-o", out / "out_ray", "--category", args.category,
+                            "--ray", "local")
             print(f"the same on --ray local (Ray start-up included): {on_ray:.1f} s, "
                   f"{args.files / on_ray:.1f} files/s ({seconds / on_ray:.2f}x the local path)")
-        start = time.perf_counter()
-        subprocess.run(["scarp", "complete", args.example, "-o", str(Path(folder, "one.ply")), "--category",
-                        args.category], check=True, capture_output=True)
-        cold = time.perf_counter() - start
-        start = time.perf_counter()
-        subprocess.run([sys.executable, "-c", "pass"], check=True)
-        print(f"one file, whole process: {cold:.2f} s (target 4 s; bare python {time.perf_counter() - start:.2f} s)")
+        cold = _timed("scarp", "complete", args.example, "-o", out / "one.ply", "--category", args.category)
+        bare = _timed(sys.executable, "-c", "pass")
+        print(f"one file, whole process: {cold:.2f} s (target 4 s; bare python {bare:.2f} s)")
+
+
+def _timed(*command) -> float:
+    """Seconds a command takes to run, start-up included; it must succeed."""
+    start = time.perf_counter()
+    subprocess.run([str(part) for part in command], check=True, capture_output=True)
+    return time.perf_counter() - start
 
 
 def _mixed_views(root: Path, folder: Path, count: int) -> None:

@@ -309,7 +309,7 @@ def _worker_batch(task: tuple) -> Summary:
 
 
 def _complete_batch(batch: list[Item], models: Sequence[Completer], summary: Summary, *, target: Callable,
-                    format: str | None, sample: int | None, merge: bool, pose_json: bool, observed: bool = True,
+                    format: str | None, sample: int | None, merge: bool, observed: bool, pose_json: bool,
                     workers: int = 1) -> None:
     from scarp.io import write_points
     from scarp.io.atomic import atomic_write

@@ -37,7 +37,7 @@ def sha256_of(path: str | os.PathLike) -> str:
 def load_run(folder: str | os.PathLike):
     """The model of a run folder (``config.json`` + ``model.safetensors``), or of installed weights
     (a card or its ``.safetensors``, float16 loaded as float32), in eval mode, and its run config
-    (for a card: ``kind``, ``category``, ``model``, ``options`` and ``data_recipe`` from it)."""
+    (for a card: ``kind``, ``category``, ``model``, ``options``, ``data_recipe`` and ``sha256`` from it)."""
     from safetensors.torch import load_file
 
     from scarp.model import ScarpConfig, build_model
@@ -46,7 +46,8 @@ def load_run(folder: str | os.PathLike):
     if run.is_file():
         card = read_card(run)
         saved = dict(kind=card["kind"], category=card.get("category"), model=card["config"],
-                     options=card.get("training", {}).get("options", {}), data_recipe=card["data"]["recipe"])
+                     options=card.get("training", {}).get("options", {}), data_recipe=card["data"]["recipe"],
+                     sha256=card["sha256"])
         state = {k: v.float() if v.is_floating_point() else v for k, v in load_file(card["path"]).items()}
     else:
         if not (run / "config.json").is_file() or not (run / "model.safetensors").is_file():

@@ -59,7 +59,7 @@ def scene_record(source: str, result, suffix: str) -> dict:
 
 
 def _write_scene(folder: Path, points: np.ndarray, result, record: dict, *, suffix: str, format: str | None,
-                 merge: bool, overwrite: bool, observed: bool = True) -> None:
+                 merge: bool, observed: bool, overwrite: bool) -> None:
     from scarp.io import write_points
 
     if folder.exists() and (not folder.is_dir() or any(folder.iterdir())) and not overwrite:

@@ -145,19 +145,21 @@ def evaluate(*, model: str | os.PathLike, data: str | os.PathLike, split: str = 
                     variants.append(("+icp", *motion))
                 for suffix, fix, shift in variants:
                     points = ((posed[name][j] @ fix.T + shift) * extent + centre) / s
+                    # The pose is the same with or without the observed points in the output.
+                    pose_errors = {}
+                    if name == "scarp":
+                        z, geodesic = rotation_errors(fix @ out["rotation"][j], records["rotation"][k],
+                                                      two_fold=two_fold)
+                        translation = (out["translation"][j] @ fix.T + shift) * extent + centre
+                        offset = float(np.linalg.norm(translation - records["translation"][k]) / s)
+                        pose_errors = dict(pose, rotation_deg=z if symmetric else geodesic, z_axis_deg=z,
+                                           translation=offset)
                     outputs = [(suffix, points)]
                     if suffix:
                         outputs.append((suffix + "+obs", np.vstack([points, prepared[j].points / s])))
                     for label, output in outputs:
-                        row = dict(cd_x1e3=1e3 * chamfer_distance(output, truth),
-                                   fscore=fscore(output, truth, threshold=0.01))
-                        if name == "scarp":
-                            z, geodesic = rotation_errors(fix @ out["rotation"][j], records["rotation"][k],
-                                                          two_fold=two_fold)
-                            translation = (out["translation"][j] @ fix.T + shift) * extent + centre
-                            row.update(pose, rotation_deg=z if symmetric else geodesic, z_axis_deg=z,
-                                       translation=float(np.linalg.norm(translation - records["translation"][k]) / s))
-                        rows[name + label].append(row)
+                        rows[name + label].append(dict(pose_errors, cd_x1e3=1e3 * chamfer_distance(output, truth),
+                                                       fscore=fscore(output, truth, threshold=0.01)))
             partial = views[j] / s
             rows["partial"].append(dict(cd_x1e3=1e3 * chamfer_distance(partial, truth),
                                         fscore=fscore(partial, truth, threshold=0.01)))

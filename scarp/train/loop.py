@@ -303,21 +303,14 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
 
 
 def _initial_weights(source: str):
-    """State dict, config, kind and sha256 of ``--init``: a run folder or installed weights."""
-    from safetensors.torch import load_file
-
-    from scarp.inference.weights import load_run, read_card, sha256_of
+    """State dict, config, kind and sha256 of ``--init``: a run folder or installed weights (float16
+    weights train on in float32)."""
+    from scarp.inference.weights import load_run, sha256_of
     from scarp.model import ScarpConfig
 
-    path = Path(source)
-    if path.is_dir():
-        model, saved = load_run(path)
-        return model.state_dict(), ScarpConfig.from_dict(saved["model"]), saved["kind"], sha256_of(
-            path / "model.safetensors")
-    card = read_card(path)
-    # Weights stored as float16 train on in float32.
-    state = {key: value.float() for key, value in load_file(card["path"]).items()}
-    return state, ScarpConfig.from_dict(card["config"]), card["kind"], card["sha256"]
+    model, saved = load_run(source)
+    sha256 = saved.get("sha256") or sha256_of(Path(source) / "model.safetensors")
+    return model.state_dict(), ScarpConfig.from_dict(saved["model"]), saved["kind"], sha256
 
 
 def validate(model, split: _Split, count: int) -> dict:
