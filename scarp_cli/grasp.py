@@ -29,7 +29,7 @@ def _vector(text: Optional[str]) -> Optional[tuple[float, float, float]]:
 def grasp_command(
     input: Annotated[str, typer.Argument(help="A point cloud file, or '-' for stdin.")],
     out: Annotated[Optional[str], typer.Option("-o", "--out", help="JSON file to write. Default: scan.ply gives scan.grasps.json beside it, '-' gives stdout.")] = None,
-    complete: Annotated[bool, typer.Option("--complete", help="Propose on the scan's completion instead of the scan itself.")] = False,
+    complete: Annotated[bool, typer.Option("--complete", help="Propose on the scan's completion (followed by the scan's points, as scarp complete writes it) instead of the scan alone.")] = False,
     category: CategoryOpt = "auto",
     weights: WeightsOpt = None,
     count: Annotated[int, typer.Option("--count", help="Grasps to return at most.")] = 30,

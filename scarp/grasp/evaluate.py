@@ -1,14 +1,15 @@
 """``scarp grasp-eval``: the paper's grasp error, on the partial view, SCARP's completion and the truth.
 
 For each test record, grasps are proposed (:func:`propose_grasps`) on
-(1) the partial view, (2) SCARP's completion of it (``scarp complete``'s
-pipeline: cleaning, the network, the refinement) and (3) the true full
-shape. Each grasp is checked against the true full shape
-(:func:`grasp_outcomes`): C counts the grasps that collide with it, I those
-whose closing region holds none of it (a grasp can be both, and then
-counts twice, as in the paper). The grasp error of an instance is
-``(C + I) / G`` over its G proposals (G = N = 30 unless fewer fit; an
-instance with none has GE 1), averaged over instances.
+(1) the partial view, (2) SCARP's completion of it as ``scarp complete``
+writes it (cleaning, the network, the refinement; the completion followed
+by the observed points) and (3) the true full shape. Each grasp is
+checked against the true full shape (:func:`grasp_outcomes`): C counts
+the grasps that collide with it, I those whose closing region holds none
+of it (a grasp can be both, and then counts twice, as in the paper). The
+grasp error of an instance is ``(C + I) / G`` over its G proposals
+(G = N = 30 unless fewer fit; an instance with none has GE 1), averaged
+over instances.
 
 Records have unit max radius times a random scale; the gripper is metric,
 so every instance is brought to the typical size of its category
@@ -65,7 +66,7 @@ def grasp_eval(*, data: str | os.PathLike, split: str = "test", limit: int = 0, 
         metres = OBJECT_RADIUS[category] / float(records["scale"][k])
         partial = records["partial"][k].astype(np.float64)
         truth = records["full_observed"][k].astype(np.float64) * metres
-        clouds = {"partial": partial * metres, "scarp": completer.complete(partial).points * metres,
+        clouds = {"partial": partial * metres, "scarp": completer.complete(partial).with_observed * metres,
                   "ground_truth": truth}
         for method, cloud in clouds.items():
             grasps = propose_grasps(cloud, count=count, seed=seed)

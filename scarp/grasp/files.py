@@ -14,8 +14,9 @@ def grasp_file(*, input: str, out: str | None = None, complete: bool = False, ca
                weights: str | None = None, count: int = 30, metres_per_unit: float = 1.0,
                up: tuple[float, float, float] | None = None, format: str | None = None,
                overwrite: bool = False, seed: int = 0, scene: bool = False) -> dict:
-    """Propose grasps on a scan (or, with ``complete``, on its completion, as the grasp-error
-    protocol does) and write them to ``out`` (default ``<input>.grasps.json``; ``-`` is stdout).
+    """Propose grasps on a scan (or, with ``complete``, on its completion followed by the observed
+    points, as ``scarp complete`` writes it and the grasp-error protocol scores it) and write them to
+    ``out`` (default ``<input>.grasps.json``; ``-`` is stdout).
 
     With ``scene`` (and ``complete``) the scan is a tabletop scene: grasps are proposed on each
     object's completion and kept where they clear the table and the other objects
@@ -49,7 +50,7 @@ def grasp_file(*, input: str, out: str | None = None, complete: bool = False, ca
                                     metres_per_unit=metres_per_unit, seed=seed))
     elif complete:
         completion = best_completions(completers(category=category, weights=weights), [cloud])[0]
-        cloud = completion.points
+        cloud = completion.with_observed
         record["category"] = completion.category
     if not scene:
         record["grasps"] = _in_units(propose_grasps(cloud * metres_per_unit, count=count, up=up, seed=seed),
