@@ -119,6 +119,7 @@ def test_cli_grasp_writes_json_and_render_draws_it(tmp_path):
 def test_grasp_eval_proposes_on_what_scarp_complete_writes(tmp_path, monkeypatch):
     from scarp.data.synth import Recipe, synthesize
     from scarp.data.views import ViewConfig
+    from scarp.grasp.evaluate import grasp_eval
     from scarp.inference.completer import Completer, Completion
 
     class ObservedOnly:
@@ -132,8 +133,6 @@ def test_grasp_eval_proposes_on_what_scarp_complete_writes(tmp_path, monkeypatch
     synthesize(recipe=Recipe(category="mug", n=40, seed=3, view=ViewConfig(n_partial=512, n_full=1024)),
                out=tmp_path / "mug")
     monkeypatch.setattr(Completer, "from_pretrained", classmethod(lambda cls, category: ObservedOnly()))
-    from scarp.grasp.evaluate import grasp_eval
-
     summary = grasp_eval(data=tmp_path / "mug", limit=3)
     assert summary["samples"] == 3
     assert summary["scarp"] == summary["partial"]

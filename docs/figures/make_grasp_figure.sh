@@ -1,7 +1,7 @@
 #!/bin/sh
 # Draws docs/figures/grasps_partial.png and grasps_completed.png: the best five grasps proposed on the
-# README's partial mug, and on its completion (followed by the scan, as scarp complete writes it). Run from the
-# repository root.
+# README's partial mug, and on its completion followed by the scan (what scarp complete writes).
+# Run from the repository root.
 set -e
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
