@@ -21,7 +21,7 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 
 from scarp.errors import ScarpError
-from scarp.inference.files import Summary, expand_inputs, pose_record
+from scarp.inference.files import Summary, expand_inputs, pose_record, written_points
 
 
 def scene_models(*, category: str, weights: str | None, refine: bool = True):
@@ -68,8 +68,8 @@ def _write_scene(folder: Path, points: np.ndarray, result, record: dict, *, suff
     temporary = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}.", suffix=".tmp"))
     try:
         for k, found in enumerate(result.objects):
-            completion = found.completion.with_observed if observed else found.completion.points
-            write_points(temporary / f"object_{k:02d}{suffix}", completion, format=format)
+            object_points = written_points(found.completion, points, observed=observed)
+            write_points(temporary / f"object_{k:02d}{suffix}", object_points, format=format)
         if merge:
             everything = np.vstack([points] + [found.completion.points for found in result.objects])
             write_points(temporary / f"scene_completed{suffix}", everything, format=format)
