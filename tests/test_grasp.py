@@ -44,13 +44,30 @@ def test_a_cylinder_is_grasped_across_its_diameter():
     assert (np.abs(closing[:, 2]) < 0.2).all()  # across the axis, not along it
     centres = grasps.contacts.mean(axis=1)
     assert (np.linalg.norm(centres[:, :2], axis=1) < 0.01).all()  # through the axis
+    np.testing.assert_allclose(grasps.width, 0.06, atol=0.006)
+    assert (grasps.opening == PANDA.max_opening).all()  # the hand approaches open
+
+
+def test_checking_the_best_bounds_first_finds_the_grasps_that_checking_all_finds():
+    import trimesh
+
+    points = _surface(trimesh.creation.annulus(r_min=0.03, r_max=0.035, height=0.08))
+    everything = propose_grasps(points, chunk=1_000_000)
+    stepwise = propose_grasps(points, chunk=4)
+    assert len(everything) == 30
+    np.testing.assert_array_equal(stepwise.score, everything.score)
+    np.testing.assert_array_equal(stepwise.translation, everything.translation)
 
 
 def test_too_wide_an_object_has_no_grasp_across_it():
     import trimesh
 
     points = _surface(trimesh.creation.box(extents=(0.12, 0.12, 0.12)))
-    assert len(propose_grasps(points)) == 0
+    grasps = propose_grasps(points)
+    # What is left are pinches of its edges, where the estimated normals blur: no closing axis runs
+    # along a face's normal, through the 12 cm body.
+    assert (np.abs(grasps.rotation[:, :, 0]).max(axis=1) < 0.95).all()
+    assert (grasps.width < 0.02).all()
 
 
 def _frame(opening=0.04):

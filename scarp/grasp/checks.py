@@ -12,16 +12,15 @@ def in_box(local: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
     return ((local >= low[:, None]) & (local <= high[:, None])).all(axis=-1)
 
 
-def gripper_gap(local: np.ndarray, opening: np.ndarray, gripper: Gripper, *, z_shift: float = 0.0) -> np.ndarray:
+def gripper_gap(local: np.ndarray, opening: np.ndarray, gripper: Gripper) -> np.ndarray:
     """Per grasp (G,): how far the nearest of the points (G, N, 3) is from the finger and palm boxes,
-    along the worst axis (the L-infinity gap; <= 0 when a box holds a point). ``z_shift`` moves
-    the gripper back along its approach axis first (the points' z falls by it).
+    along the worst axis (the L-infinity gap; <= 0 when a box holds a point).
 
     The same as the largest per-axis gap to each box of :meth:`Gripper.boxes`, written out for the
     fingers' mirror symmetry so that a few thousand grasps take milliseconds.
     """
     half = np.asarray(opening, dtype=np.float64)[:, None] / 2
-    x, y, z = np.abs(local[..., 0]), np.abs(local[..., 1]), local[..., 2] - z_shift
+    x, y, z = np.abs(local[..., 0]), np.abs(local[..., 1]), local[..., 2]
     f, (px, py, pz) = gripper.finger_length, gripper.palm
     fingers = np.maximum(np.maximum(x - half - gripper.finger_thickness, half - x),
                          np.maximum(y - gripper.finger_width / 2, np.maximum(-f - z, z)))
@@ -31,7 +30,7 @@ def gripper_gap(local: np.ndarray, opening: np.ndarray, gripper: Gripper, *, z_s
 
 def to_gripper(points: np.ndarray, rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
     """Points (N, 3) in the frames of G grasps, rotations (G, 3, 3), translations (G, 3) → (G, N, 3)."""
-    return np.einsum("nj,gjk->gnk", points, rotation) - np.einsum("gj,gjk->gk", translation, rotation)[:, None]
+    return np.matmul(points, rotation) - np.matmul(translation[:, None], rotation)
 
 
 def grasp_outcomes(rotation: np.ndarray, translation: np.ndarray, opening: np.ndarray, truth: np.ndarray, *,

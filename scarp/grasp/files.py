@@ -27,7 +27,7 @@ def grasp_file(*, input: str, out: str | None = None, complete: bool = False, ca
 
     Returns:
         the record written: ``file``, ``metres_per_unit``, ``completed``, ``category`` and ``grasps``
-        (each ``matrix``, ``opening``, ``score``, ``contacts``), plus ``out``.
+        (each ``matrix``, ``opening``, ``width``, ``score``, ``contacts``), plus ``out``.
     """
     from scarp.grasp.proposer import propose_grasps
     from scarp.inference.files import Item, best_completions, completers, default_output
@@ -71,6 +71,7 @@ def _in_units(grasps, metres_per_unit: float) -> list[dict]:
         matrix[:3, 3] /= metres_per_unit
         grasp["matrix"] = matrix.tolist()
         grasp["opening"] /= metres_per_unit
+        grasp["width"] /= metres_per_unit
         grasp["contacts"] = (np.array(grasp["contacts"]) / metres_per_unit).tolist()
     return records
 

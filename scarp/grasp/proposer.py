@@ -14,6 +14,12 @@
    palm boxes from the cloud's own points (a grasp whose boxes hold any of
    them is dropped; the box grown by up to 1 cm scores higher) and the approach direction (from outside towards the
    object's centre, or from above where ``up`` is given).
+
+The hand approaches fully open and closes on the contacts, so its boxes
+are those of the open hand (``Grasps.opening`` is the gripper's
+``max_opening``). Fingers pre-shaped to a few millimetres beyond the
+contacts, as this module first placed them, leave no room for a surface
+that is a few millimetres off, which a completed one is.
 """
 
 from __future__ import annotations
@@ -41,7 +47,7 @@ class Grasps:
     Attributes:
         rotation: (G, 3, 3) gripper orientations, columns the closing, finger-width and approach axes.
         translation: (G, 3) fingertip centres.
-        opening: (G,) finger openings, metres.
+        opening: (G,) finger openings while approaching, metres (the hand is open).
         score: (G,) in [0, 1].
         contacts: (G, 2, 3) the two contact points.
     """
@@ -55,6 +61,11 @@ class Grasps:
     def __len__(self) -> int:
         return len(self.score)
 
+    @property
+    def width(self) -> np.ndarray:
+        """(G,) distance between the two contacts, metres: what the fingers close to."""
+        return np.linalg.norm(self.contacts[:, 1] - self.contacts[:, 0], axis=1)
+
     def matrices(self) -> np.ndarray:
         """(G, 4, 4) poses ``[[R, t], [0, 1]]``."""
         out = np.tile(np.eye(4), (len(self), 1, 1))
@@ -62,9 +73,9 @@ class Grasps:
         return out
 
     def to_records(self) -> list[dict]:
-        """One JSON-ready dict per grasp: ``matrix``, ``opening``, ``score``, ``contacts``."""
-        return [dict(matrix=m.tolist(), opening=float(w), score=float(s), contacts=c.tolist())
-                for m, w, s, c in zip(self.matrices(), self.opening, self.score, self.contacts)]
+        """One JSON-ready dict per grasp: ``matrix``, ``opening``, ``width``, ``score``, ``contacts``."""
+        return [dict(matrix=m.tolist(), opening=float(o), width=float(w), score=float(s), contacts=c.tolist())
+                for m, o, w, s, c in zip(self.matrices(), self.opening, self.width, self.score, self.contacts)]
 
 
 def estimate_normals(points: np.ndarray, neighbours: int = 16) -> np.ndarray:
@@ -82,8 +93,8 @@ def estimate_normals(points: np.ndarray, neighbours: int = 16) -> np.ndarray:
 
 
 def propose_grasps(points: np.ndarray, *, count: int = 30, gripper: Gripper = PANDA, up: np.ndarray | None = None,
-                   samples: int = 384, pairs_kept: int = 64, approaches: int = 8, friction_deg: float = 25.0,
-                   seed: int = 0) -> Grasps:
+                   samples: int = 384, pairs_kept: int = 192, approaches: int = 8, friction_deg: float = 25.0,
+                   seed: int = 0, chunk: int = 64) -> Grasps:
     """The ``count`` best grasps on a cloud.
 
     Args:
@@ -96,6 +107,7 @@ def propose_grasps(points: np.ndarray, *, count: int = 30, gripper: Gripper = PA
         approaches: approach directions tried about each closing axis.
         friction_deg: half-angle of the friction cone at each contact.
         seed: seed of the contact sample.
+        chunk: grasps checked for clearance at a time.
 
     Returns:
         :class:`Grasps`, possibly fewer than ``count`` (none when nothing fits).
@@ -118,9 +130,10 @@ def propose_grasps(points: np.ndarray, *, count: int = 30, gripper: Gripper = PA
     pairs, quality = [], []
     for i in first:
         offset = points - points[i]
+        squared = np.einsum("ij,ij->i", offset, offset)
         for closing in (-normals[i], normals[i]):
             along = offset @ closing
-            across = np.linalg.norm(offset - np.outer(along, closing), axis=1)
+            across = np.sqrt(np.maximum(squared - along ** 2, 0.0))
             # Normals are unoriented here: a thin wall's two sides share their estimated normal.
             facing = np.abs(normals @ closing)
             ok = (along > 0.5 * spacing) & (along < gripper.max_opening) & (across < 2 * spacing) & (facing > cone)
@@ -144,18 +157,11 @@ def propose_grasps(points: np.ndarray, *, count: int = 30, gripper: Gripper = PA
     x = np.broadcast_to(x[:, None], z.shape)
     frames = np.stack([x, np.cross(z, x), z], axis=-1).reshape(-1, 3, 3)
     middle = np.repeat((a + b) / 2, approaches, axis=0)
-    width = np.repeat(np.minimum(gripper.max_opening, np.linalg.norm(b - a, axis=1) + 2 * spacing + 0.004), approaches)
     shifts = gripper.finger_length * np.array(DEPTHS)
-    # Frames at each depth differ by a shift along their approach axis only.
-    clearance = _clearance(points, frames, middle, width, shifts, gripper).reshape(-1)
     rotation = np.repeat(frames, len(DEPTHS), axis=0)
     translation = (middle[:, None] + shifts[None, :, None] * frames[:, None, :, 2]).reshape(-1, 3)
-    opening = np.repeat(width, len(DEPTHS))
     antipodal = np.repeat(quality, approaches * len(DEPTHS))
     contacts = np.repeat(np.stack([a, b], axis=1), approaches * len(DEPTHS), axis=0)
-    free = clearance > 0
-    if not free.any():
-        return _empty()
     approach = rotation[:, :, 2]
     if up is not None:
         towards = -np.asarray(up, dtype=np.float64) / np.linalg.norm(up)
@@ -163,23 +169,34 @@ def propose_grasps(points: np.ndarray, *, count: int = 30, gripper: Gripper = PA
     else:
         inward = points.mean(axis=0) - translation
         aim = np.einsum("gi,gi->g", approach, inward) / np.linalg.norm(inward, axis=1).clip(1e-12)
-    score = antipodal * clearance * (0.5 + 0.5 * aim)
-    score[~free] = -1
-    order = np.argsort(-score)[: min(count, int(free.sum()))]
-    return Grasps(rotation[order], translation[order], opening[order], np.clip(score[order], 0, 1), contacts[order])
+    # Clearance only lowers a score, so grasps are checked best bound first, until no unchecked one
+    # could enter the top ``count``: the same grasps as checking all of them, at a fraction of the cost.
+    bound = antipodal * (0.5 + 0.5 * aim)
+    ranked = np.argsort(-bound, kind="stable")
+    score = np.full(len(bound), -1.0)
+    for start in range(0, len(ranked), chunk):
+        index = ranked[start:start + chunk]
+        clearance = _clearance(points, rotation[index], translation[index], gripper)
+        score[index] = np.where(clearance > 0, bound[index] * clearance, -1.0)
+        checked = np.sort(score[ranked[:start + chunk]])[::-1]
+        rest = bound[ranked[start + chunk]] if start + chunk < len(ranked) else -np.inf
+        if len(checked) >= count and checked[count - 1] >= rest:
+            break
+    free = score >= 0
+    if not free.any():
+        return _empty()
+    order = np.argsort(-score, kind="stable")[: min(count, int(free.sum()))]
+    return Grasps(rotation[order], translation[order], np.full(len(order), gripper.max_opening),
+                  np.clip(score[order], 0, 1), contacts[order])
 
 
-def _clearance(points, frames, middle, opening, shifts, gripper: Gripper, chunk: int = 64) -> np.ndarray:
-    """(G, D): for frames (G, 3, 3) at ``middle`` (G, 3) pushed back by each of ``shifts`` (D,) along
-    their approach, the share of :data:`MARGINS` by which the finger and palm boxes can grow and
-    still hold none of the cloud's points (0: the gripper hits the cloud)."""
-    out = np.empty((len(frames), len(shifts)))
-    for k in range(0, len(frames), chunk):
-        local = to_gripper(points, frames[k:k + chunk], middle[k:k + chunk])
-        for d, shift in enumerate(shifts):
-            gap = gripper_gap(local, opening[k:k + chunk], gripper, z_shift=shift)
-            out[k:k + chunk, d] = np.mean([gap > margin for margin in MARGINS], axis=0) * (gap > 0)
-    return out
+def _clearance(points, rotation, translation, gripper: Gripper) -> np.ndarray:
+    """(G,): for grasps, rotations (G, 3, 3) and translations (G, 3), the share of :data:`MARGINS` by
+    which the open hand's finger and palm boxes can grow and still hold none of the cloud's points
+    (N, 3) (0: the hand hits the cloud)."""
+    local = to_gripper(points, rotation, translation)
+    gap = gripper_gap(local, np.full(len(local), gripper.max_opening), gripper)
+    return np.mean([gap > margin for margin in MARGINS], axis=0) * (gap > 0)
 
 
 def _empty() -> Grasps:
