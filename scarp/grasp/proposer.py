@@ -17,9 +17,8 @@
 
 The hand approaches fully open and closes on the contacts, so its boxes
 are those of the open hand (``Grasps.opening`` is the gripper's
-``max_opening``). Fingers pre-shaped to a few millimetres beyond the
-contacts, as this module first placed them, leave no room for a surface
-that is a few millimetres off, which a completed one is.
+``max_opening``). Fingers placed just beyond the contacts would leave no
+room for a surface that is a few millimetres off, which a completed one is.
 """
 
 from __future__ import annotations
