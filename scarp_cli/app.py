@@ -89,5 +89,7 @@ def counting_progress(label: str):
         TimeRemainingColumn,
     )
 
+    console = stderr_console()
+    # A log or a pipe gets the messages alone, not the bar's last frame.
     return Progress(TextColumn(label), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                    console=stderr_console())
+                    console=console, disable=not console.is_terminal)

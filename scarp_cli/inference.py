@@ -27,7 +27,13 @@ RefineOpt = Annotated[bool, typer.Option("--refine/--no-refine", help="Move the 
 RayOpt = Annotated[Optional[str], typer.Option("--ray", help="Run on Ray: local (start one here), auto (the cluster this node belongs to) or ray://host:port. Needs pip install 'scarp[ray]'.")]
 CleanOpt = Annotated[bool, typer.Option("--clean/--no-clean", help="First remove stray points, a supporting table and loose clusters from each input.")]
 SceneOpt = Annotated[bool, typer.Option("--scene", help="Each input is a tabletop scene: find the table and every object on it, then name, complete and pose each (auto picks among the tabletop categories).")]
+ViewpointOpt = Annotated[str, typer.Option("--viewpoint", help="Where the camera was, so that completion points in space it saw to be empty are dropped: auto (a PCD's VIEWPOINT, else the origin, as in a depth camera's own frame), none (keep every point, e.g. for merged scans) or X,Y,Z in the input's frame and units. A cloud that is not one view from there is left as it is.")]
+CategoriesOpt = Annotated[Optional[str], typer.Option("--categories", help="With --category auto: only these categories are candidates, comma-separated (e.g. mug,bowl,can for what is on your table).")]
 GravityOpt = Annotated[bool, typer.Option("--gravity/--no-gravity", help="With --scene: take the table's normal as the up axis of objects that stand on it (not of those lying down).")]
+
+
+def _categories(text: str | None) -> tuple[str, ...] | None:
+    return None if text is None else tuple(name.strip() for name in text.split(",") if name.strip())
 
 
 def _finish_batch(summary, what: str) -> None:
@@ -68,6 +74,8 @@ def complete_command(
     ray: RayOpt = None,
     scene: SceneOpt = False,
     gravity: GravityOpt = True,
+    viewpoint: ViewpointOpt = "auto",
+    categories: CategoriesOpt = None,
 ) -> None:
     """Complete partial point clouds: the whole object, in the pose and units it was observed in.
 
@@ -79,17 +87,18 @@ def complete_command(
 
     Failed files are reported and skipped; the exit code is 1 if any failed.
     """
-    from scarp.inference.files import complete_files, expand_inputs
+    from scarp.inference.files import complete_files, expand_inputs, parse_viewpoint
 
+    viewpoint = parse_viewpoint(viewpoint)
     total = len(expand_inputs(inputs, glob=glob))
     if scene:
         from scarp.scene.files import complete_scenes
 
         if out is None:
             raise ScarpError("--scene writes a folder per scene; give it with -o FOLDER")
-        if ray or pose_json or skip_existing or not clean:
+        if ray or pose_json or skip_existing or not clean or categories:
             raise ScarpError("--scene does not take --ray, --pose-json (scene.json has every pose), "
-                             "--skip-existing or --no-clean")
+                             "--skip-existing, --no-clean or --categories")
         with counting_progress("scene") as progress:
             task = progress.add_task("scene", total=total)
             summary = complete_scenes(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
@@ -104,7 +113,7 @@ def complete_command(
                                  observed=observed, format=format, pose_json=pose_json,
                                  skip_existing=skip_existing, overwrite=overwrite, glob=glob, sample=sample,
                                  workers=workers, jobs=jobs, refine=refine, clean=clean, ray=ray,
-                                 progress=lambda k: progress.advance(task, k))
+                                 viewpoint=viewpoint, among=_categories(categories), progress=lambda k: progress.advance(task, k))
     _finish_batch(summary, "completed")
 
 
@@ -123,24 +132,28 @@ def pose_command(
     ray: RayOpt = None,
     scene: SceneOpt = False,
     gravity: GravityOpt = True,
+    viewpoint: ViewpointOpt = "auto",
+    categories: CategoriesOpt = None,
 ) -> None:
     """Print the pose of each object: rotation, quaternion (w, x, y, z), translation, scale, 4x4 matrix.
 
     With --scene, one line per object found on the table, with its id.
     """
-    from scarp.inference.files import Summary, pose_files
+    from scarp.inference.files import Summary, parse_viewpoint, pose_files
 
+    viewpoint = parse_viewpoint(viewpoint)
     summary = Summary()
     if scene:
         from scarp.scene.files import pose_scenes
 
-        if ray or not clean:
-            raise ScarpError("--scene does not take --ray or --no-clean")
+        if ray or not clean or categories:
+            raise ScarpError("--scene does not take --ray, --no-clean or --categories")
         records = pose_scenes(inputs=inputs, category=category, weights=weights, glob=glob, format=format,
                               sample=sample, refine=refine, gravity=gravity, summary=summary)
     else:
         records = pose_files(inputs=inputs, category=category, weights=weights, glob=glob, format=format,
-                             sample=sample, refine=refine, clean=clean, ray=ray, summary=summary)
+                             sample=sample, refine=refine, clean=clean, ray=ray, viewpoint=viewpoint,
+                             among=_categories(categories), summary=summary)
     for record in records:
         if json_out:
             print(json.dumps(record), flush=True)
@@ -166,16 +179,18 @@ def canonicalize_command(
     refine: RefineOpt = True,
     clean: CleanOpt = True,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace an output that exists.")] = False,
+    viewpoint: ViewpointOpt = "auto",
 ) -> None:
     """Map the observed points into the category's canonical frame (centroid 0, unit radius, +z up, +x front).
 
     \b
     scarp canonicalize scan.ply              writes scan.canonical.ply
     """
-    from scarp.inference.files import canonicalize_file
+    from scarp.inference.files import canonicalize_file, parse_viewpoint
 
     record = canonicalize_file(input=input, out=out, category=category, weights=weights, completed=completed,
-                               format=format, sample=sample, refine=refine, clean=clean, overwrite=overwrite)
+                               format=format, sample=sample, refine=refine, clean=clean, overwrite=overwrite,
+                               viewpoint=parse_viewpoint(viewpoint))
     where = "stdout" if record["out"] == "-" else record["out"]
     say(f"{record['category']} (score {record['score']:.3f}), scale {record['scale']:.6g}: wrote {where}")
 

@@ -163,7 +163,12 @@ def test_categories_share_one_network_and_keep_their_own_weights(weights):
     x = np.random.default_rng(4).normal(size=(300, 3)) * [0.05, 0.03, 0.02]
     for category in ("mug", "bowl"):
         own = Completer.load(weights / f"{category}.json").complete(x)
-        np.testing.assert_allclose(auto.model(category).complete(x).points, own.points, atol=1e-9)
+        other = Completer.load(weights / f"{({'mug', 'bowl'} - {category}).pop()}.json").complete(x)
+        # float32 kernels may sum in another order in the shared network; another model's weights
+        # give a completion further off by orders of magnitude.
+        shared = auto.model(category).complete(x).points
+        np.testing.assert_allclose(shared, own.points, atol=1e-7)
+        assert np.abs(shared - other.points).max() > 1e-5
     assert auto.model("mug").model is auto.model("bowl").model
     assert auto.model("bowl").weights is not None
 

@@ -118,3 +118,38 @@ def test_dirty_scans_complete_nearly_as_clean_ones(view, dirt):
         raw_to_clean.append(chamfer_distance(raw, clean))
     assert np.mean(to_truth) < 1.5 * chamfer_distance(clean, truth)
     assert np.mean(to_clean) < 0.5 * np.mean(raw_to_clean)
+
+
+def _views(vertices, faces, count, seed):
+    from scarp.data.views import ViewConfig, Viewer
+
+    viewer = Viewer(vertices, faces, ViewConfig(range_noise=0, dropout=0, flying=0, stray=0))
+    rng = np.random.default_rng(seed)
+    return [viewer.view(rng).partial for _ in range(count)]
+
+
+CATEGORIES = ("bowl", "bottle", "can", "mug", "basket", "plane", "car", "chair", "watercraft")
+
+
+@pytest.mark.parametrize("category", CATEGORIES)
+def test_flat_faces_of_every_category_are_not_taken_for_a_table(category):
+    # A lid, a seat or a base is a plane, but not one the object stands on: nothing is removed.
+    from scarp.data.shapes import make_shape
+
+    shape = make_shape(category, 11)
+    for view in _views(shape.vertices, shape.faces, 8, seed=3):
+        cleaned = clean_cloud(view)
+        # The statistical step alone trims a few per cent of edge points.
+        assert cleaned.plane is None and cleaned.kept.mean() > 0.7
+
+
+def test_a_lidded_box_seen_from_anywhere_keeps_its_faces():
+    import trimesh
+
+    box = trimesh.creation.box(extents=(1.0, 0.6, 0.25))
+    lid = trimesh.creation.box(extents=(1.1, 0.7, 0.04), transform=trimesh.transformations.translation_matrix([0, 0, 0.145]))
+    mesh = trimesh.util.concatenate([box, lid])
+    vertices = (mesh.vertices - mesh.vertices.mean(axis=0)) / np.linalg.norm(mesh.vertices, axis=1).max()
+    for view in _views(vertices, np.asarray(mesh.faces), 16, seed=5):
+        cleaned = clean_cloud(view)
+        assert cleaned.plane is None and cleaned.kept.mean() > 0.7

@@ -142,7 +142,7 @@ def test_grasp_eval_proposes_on_what_scarp_complete_writes(tmp_path, monkeypatch
     class ObservedOnly:
         """A stand-in whose completion adds no point: its output is the observed points alone."""
 
-        def complete(self, partial):
+        def complete(self, partial, viewpoint=None):
             return Completion(points=np.zeros((0, 3)), canonical=np.zeros((0, 3)), rotation=np.eye(3),
                               translation=np.zeros(3), scale=1.0, category="mug", score=1.0,
                               kept=np.ones(len(partial), dtype=bool), observed=partial)

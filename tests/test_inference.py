@@ -58,7 +58,7 @@ def test_observed_points_are_kept_input_points_after_the_completion(env):
     completer = Completer.from_pretrained("mug")
     result = completer.complete(cloud)
     observed = result.observed
-    assert len(observed) == completer.view_points < result.kept.sum()
+    assert len(observed) <= completer.view_points < result.kept.sum()
     assert np.isin(observed, cloud[result.kept]).all(axis=1).all()
     assert not np.isclose(observed, 5.0).all(axis=1).any()
     np.testing.assert_array_equal(result.with_observed, np.vstack([result.points, observed]))
@@ -200,7 +200,7 @@ def test_cli_pose_json_and_canonicalize(env, tmp_path):
     done = run_scarp("pose", str(tmp_path / "a.ply"), "--json")
     record = json.loads(done.stdout)
     assert list(record) == ["file", "rotation", "quaternion", "translation", "scale", "matrix", "category",
-                            "probability", "score", "observed_points", "input_points"]
+                            "probability", "score", "free_space", "observed_points", "input_points"]
     assert record["probability"] is None  # one model and no classifier: nothing was predicted
     assert record["input_points"] == 300 and record["observed_points"] <= 300
     matrix = np.array(record["matrix"])
@@ -216,7 +216,7 @@ def test_cli_bare_forms_write_beside_the_input(env, tmp_path):
     assert done.returncode == 0, done.stderr
     written = read_points(tmp_path / "scan.completed.ply").points
     assert written.shape[0] > 64 and written.shape[1] == 3
-    assert "scan.completed.ply" in done.stderr.decode() and "1/1" in done.stderr.decode()
+    assert "scan.completed.ply" in done.stderr.decode()
     again = run_scarp("complete", "scan.ply", cwd=tmp_path)
     assert again.returncode == 2 and "--overwrite" in again.stderr.decode()
     assert run_scarp("complete", "scan.ply", "--overwrite", cwd=tmp_path).returncode == 0

@@ -190,3 +190,40 @@ def test_written_file_has_normal_permissions(tmp_path, cloud):
     mask = os.umask(0)
     os.umask(mask)
     assert (tmp_path / "a.ply").stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+def _polygon_area(corners):
+    """Area of a planar polygon (K, 3), K >= 3, by the vector shoelace formula."""
+    total = np.zeros(3)
+    for k in range(len(corners)):
+        total += np.cross(corners[k], corners[(k + 1) % len(corners)])
+    return np.linalg.norm(total) / 2
+
+
+def test_ply_quads_and_polygons_keep_their_whole_area(tmp_path):
+    from scarp.io import read_mesh
+
+    hexagon = [(2 + np.cos(a), np.sin(a), 0.5) for a in np.linspace(0, 2 * np.pi, 7)[:-1]]
+    vertices = np.array([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), *hexagon, (0, 0, 2), (1, 0, 2), (0, 3, 2)], float)
+    polygons = [[0, 1, 2, 3], list(range(4, 10)), [10, 11, 12]]
+    header = ["ply", "format ascii 1.0", f"element vertex {len(vertices)}", "property float x", "property float y",
+              "property float z", f"element face {len(polygons)}", "property list uchar int vertex_indices", "end_header"]
+    rows = [" ".join(map(str, v)) for v in vertices] + [" ".join(map(str, [len(p), *p])) for p in polygons]
+    (tmp_path / "poly.ply").write_text("\n".join(header + rows) + "\n")
+    read_vertices, faces = read_mesh(tmp_path / "poly.ply")
+    triangles = read_vertices[faces]
+    area = np.linalg.norm(np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0]), axis=1).sum() / 2
+    assert area == pytest.approx(sum(_polygon_area(vertices[p]) for p in polygons), rel=1e-6)
+    # The samples of the square share both of its triangles' halves evenly.
+    points = read_points(tmp_path / "poly.ply", sample=20000, seed=0).points
+    square = points[np.abs(points[:, 2]) < 1e-6]
+    assert abs(np.mean(square[:, 0] > square[:, 1]) - 0.5) < 0.03
+
+
+def test_ply_diffuse_colours_keep_their_channels(tmp_path):
+    colours = np.array([[10, 20, 30], [200, 100, 50], [0, 255, 128]])
+    header = ["ply", "format ascii 1.0", "element vertex 3", "property float x", "property float y", "property float z",
+              "property uchar diffuse_red", "property uchar diffuse_green", "property uchar diffuse_blue", "end_header"]
+    rows = [f"{k} 0 0 {r} {g} {b}" for k, (r, g, b) in enumerate(colours)]
+    (tmp_path / "c.ply").write_text("\n".join(header + rows) + "\n")
+    np.testing.assert_array_equal(read_points(tmp_path / "c.ply").colors, colours)

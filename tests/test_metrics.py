@@ -183,3 +183,28 @@ def test_large_cloud_query_order_does_not_change_results(rng):
     np.testing.assert_allclose(nb.xy, d.min(1), rtol=RTOL)
     np.testing.assert_array_equal(nb.xy_index, d.argmin(1))
     np.testing.assert_array_equal(nb.yx_index, d.argmin(0))
+
+
+@pytest.mark.parametrize("workers", [1, 2, -1])
+@pytest.mark.parametrize("sizes", [(400, 57), (57, 400)])
+def test_neighbours_on_one_thread_and_many_match_the_naive_reference(rng, workers, sizes):
+    from scarp.metrics.neighbours import Neighbours
+
+    x, y = rng.normal(size=(sizes[0], 3)), rng.normal(size=(sizes[1], 3)) * 0.7 + 0.2
+    nb = Neighbours.between(x, y, workers=workers)
+    dxy, ixy, dyx, iyx = naive_nn(x, y)
+    np.testing.assert_allclose(nb.xy, dxy, rtol=RTOL)
+    np.testing.assert_allclose(nb.yx, dyx, rtol=RTOL)
+    np.testing.assert_array_equal(nb.xy_index, ixy)
+    np.testing.assert_array_equal(nb.yx_index, iyx)
+
+
+def test_emd_lower_bound_is_a_real_bound_not_zero(rng):
+    # Shifted clouds: every point moves at least about the shift less the clouds' spread, so a bound
+    # of 0 (or any bound far below the exact value) would be wrong in kind.
+    x = rng.normal(size=(200, 3)) * 0.05
+    y = x[rng.permutation(200)] + np.array([1.0, 0.0, 0.0])
+    exact = earth_movers_distance(x, y).value
+    lower = emd_lower_bound(x, y)
+    assert lower <= exact + 1e-12
+    assert lower > 0.8 * exact

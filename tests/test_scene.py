@@ -188,7 +188,7 @@ class _BallCompleter:
     def __init__(self, radius, score):
         self.radius, self.score = radius, score
 
-    def complete(self, clouds):
+    def complete(self, clouds, viewpoint=None):
         from scarp.inference.completer import Completion
 
         sphere = np.random.default_rng(0).normal(size=(256, 3))

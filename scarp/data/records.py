@@ -88,6 +88,11 @@ def iter_shards(folder: str | os.PathLike, split: str) -> Iterator[dict[str, np.
         yield read_shard(path)
 
 
+def has_split(folder: str | os.PathLike, split: str) -> bool:
+    """Whether a dataset folder holds shards of ``split``."""
+    return any((Path(folder) / split).glob("shard-*.npz"))
+
+
 def load_split(folder: str | os.PathLike, split: str) -> dict[str, np.ndarray]:
     """All shards of a split concatenated into one dict of arrays."""
     shards = list(iter_shards(folder, split))

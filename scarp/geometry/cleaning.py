@@ -2,8 +2,9 @@
 
 A depth camera's view of an object comes with stray points, flying pixels at
 depth edges, and often the table it stands on. :func:`clean_cloud` removes
-them in three steps, each on a random subsample of at most ``max_points``
-(so a 640x480 view costs what a 160x120 one does):
+them in three steps, each on an even thinning to about ``max_points``
+(:func:`scarp.geometry.thinning.even_thinning`), so a 640x480 view costs
+what a 160x120 one does and its spacing is as even:
 
 1. statistical outliers (:func:`statistical_inliers`, open3d's rule);
 2. a dominant plane, when it looks like a support (:func:`support_plane`);
@@ -198,7 +199,7 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096) ->
     Args:
         points: (N, 3) a view of one object, possibly with outliers and a table.
         seed: seed of the subsample and of RANSAC.
-        max_points: the steps run on a random subsample of at most this many points.
+        max_points: the steps run on an even thinning to about this many points where there are more.
 
     Returns:
         a :class:`Cleaned`. Where the cleaning would leave less than 5 % of the
@@ -206,9 +207,13 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096) ->
     """
     from scipy.spatial import cKDTree
 
+    from scarp.geometry.thinning import even_thinning
+
     points = np.asarray(points, dtype=np.float64)
     rng = np.random.default_rng(seed)
-    sample = points if len(points) <= max_points else points[np.sort(rng.choice(len(points), max_points, replace=False))]
+    # A dense camera's view is thinned evenly, as a sparser camera would have seen it: a random
+    # subsample's clumps and holes set the spacing-based steps off.
+    sample = points if len(points) <= max_points else points[even_thinning(points, max_points)[0]]
     everything = Cleaned(sample, np.ones(len(points), dtype=bool), None)
     mask = statistical_inliers(sample)
     spacing = float(np.median(cKDTree(sample[mask]).query(sample[mask], k=2)[0][:, 1]))

@@ -66,7 +66,7 @@ def grasp_eval(*, data: str | os.PathLike, split: str = "test", limit: int = 0, 
         metres = OBJECT_RADIUS[category] / float(records["scale"][k])
         partial = records["partial"][k].astype(np.float64)
         truth = records["full_observed"][k].astype(np.float64) * metres
-        clouds = {"partial": partial * metres, "scarp": completer.complete(partial).with_observed * metres,
+        clouds = {"partial": partial * metres, "scarp": completer.complete(partial, viewpoint=None).with_observed * metres,
                   "ground_truth": truth}
         for method, cloud in clouds.items():
             grasps = propose_grasps(cloud, count=count, seed=seed)

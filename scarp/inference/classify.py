@@ -17,7 +17,8 @@ from typing import Sequence
 
 import numpy as np
 
-from scarp.errors import ScarpError
+from scarp.errors import ScarpError, one_line
+from scarp.geometry.free_space import CAMERA_ORIGIN
 
 CLASSIFIER = "classifier"
 """Stem of the classifier's card and weights in the weights folder."""
@@ -55,22 +56,25 @@ class Classifier:
             return cls.from_card(read_card(path))
         if not (path / "config.json").is_file() or not (path / "model.safetensors").is_file():
             raise ScarpError(f"{path}: needs config.json and model.safetensors, as `scarp train-classifier` writes them")
-        return cls.from_card(dict(json.loads((path / "config.json").read_text()), path=str(path / "model.safetensors")))
+        try:
+            config = json.loads((path / "config.json").read_text())
+        except ValueError as error:
+            raise ScarpError(f"{path / 'config.json'}: not JSON ({error})") from None
+        return cls.from_card(dict(config, path=str(path / "model.safetensors")))
 
     @classmethod
     def from_card(cls, card: dict) -> "Classifier":
         """The classifier of a checked card (or of a run's config with ``path`` set to its weights)."""
-        from safetensors.torch import load_file
-
+        from scarp.inference.weights import read_weights
         from scarp.model.classifier import CategoryClassifier, ClassifierConfig
 
         if card.get("kind") != "classifier":
             raise ScarpError(f"{card['path']}: holds a {card.get('kind')} model, not a category classifier")
         model = CategoryClassifier(ClassifierConfig.from_dict(card.get("config") or card["model"]))
         try:
-            model.load_state_dict(load_file(card["path"]))
+            model.load_state_dict(read_weights(card["path"]))
         except (RuntimeError, OSError) as error:
-            raise ScarpError(f"{card['path']}: does not fit the config of its card ({str(error)[:200]})") from None
+            raise ScarpError(f"{card['path']}: does not fit the config of its card ({one_line(error)})") from None
         return cls(model, card)
 
     def probabilities(self, inputs: np.ndarray, batch: int = 256) -> np.ndarray:
@@ -135,11 +139,11 @@ class AutoCompleter:
             chosen.append([(self.classifier.categories[k], float(row[k])) for k in keep])
         return chosen
 
-    def complete(self, points: np.ndarray | Sequence[np.ndarray]):
+    def complete(self, points: np.ndarray | Sequence[np.ndarray], *, viewpoint=CAMERA_ORIGIN):
         """As :meth:`Completer.complete`; each completion's ``probability`` is its category's."""
         from dataclasses import replace
 
-        from scarp.inference.completer import prepare_inputs
+        from scarp.inference.completer import prepare_inputs, viewpoints_of
 
         single = isinstance(points, np.ndarray) and points.ndim == 2
         clouds = [points] if single else list(points)
@@ -148,7 +152,10 @@ class AutoCompleter:
         best: list = [None] * len(clouds)
         for category in sorted({name for options in choices for name, _ in options}):
             members = [k for k, options in enumerate(choices) if category in dict(options)]
-            for k, completion in zip(members, self.model(category).complete_prepared([prepared[k] for k in members])):
+            viewpoints = viewpoints_of(viewpoint, len(clouds))
+            run = self.model(category).complete_prepared([prepared[k] for k in members],
+                                                         viewpoints=[viewpoints[k] for k in members])
+            for k, completion in zip(members, run):
                 completion = replace(completion, probability=dict(choices[k])[category])
                 if best[k] is None or completion.score > best[k].score:
                     best[k] = completion

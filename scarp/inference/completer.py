@@ -7,15 +7,20 @@
 
 Each input is first cleaned (:func:`scarp.geometry.clean_cloud`: stray
 points, a supporting table and loose clusters go; ``clean=False`` skips
-it). What is left is brought to the density of the training views (a
-seeded random subsample of as many points as they had), then resampled to
-the network's size by farthest-point sampling, which keeps the extreme
+it; a dense view is cleaned on an even thinning of it). What is left is
+brought to the density of the training views (a seeded random subsample
+of as many points as they had), then resampled to the network's size by
+farthest-point sampling, which keeps the extreme
 points and so the input's extent. It is centred and scaled in float64
 before the network sees it, so millimetres, kilometres and far-off
 positions give the same completion up to that similarity transform. The
 network's completion is then moved rigidly onto the observed points (ICP,
 whose cut-off of half the input's RMS radius keeps far pairs from pulling),
 which corrects the pose by the same motion; ``refine=False`` skips it.
+Where the cloud is one depth camera's view from ``viewpoint`` (by default
+the origin, where a camera's own frame puts it), completion points that lie
+in space the camera saw to be empty are removed
+(:mod:`scarp.geometry.free_space`); ``viewpoint=None`` keeps them all.
 ``Completion.points`` is the network's completion; ``Completion.with_observed``
 adds the observed points it was made from, which is what ``scarp complete``
 writes.
@@ -30,7 +35,8 @@ from typing import Sequence
 
 import numpy as np
 
-from scarp.errors import ScarpError
+from scarp.errors import ScarpError, one_line
+from scarp.geometry.free_space import CAMERA_ORIGIN
 
 MIN_POINTS = 64
 TRAINING_VIEW_POINTS = 1024
@@ -64,8 +70,9 @@ class Completion:
     """The result for one cloud.
 
     Attributes:
-        points: (M, 3) completion in the input's frame and units.
-        canonical: (M, 3) completion in the canonical frame (unit max radius).
+        points: (M, 3) completion in the input's frame and units, less the points that the camera
+            saw to be empty space (``free_space``).
+        canonical: (M, 3) the same points in the canonical frame (unit max radius).
         rotation: (3, 3) R, translation: (3,) t, scale: s, with ``points = s canonical Rᵀ + t``.
         category: the model's category.
         score: fraction of the kept observed points that lie within the completion's median
@@ -76,6 +83,9 @@ class Completion:
         probability: the classifier's probability of ``category`` under ``--category auto``, else None.
         observed: (K, 3) the observed points the network's input was drawn from (cleaned, at the
             training views' density, K <= 1,024 for the shipped models), in the input's frame and units.
+        free_space: the share of the network's completion points that agree with the camera's
+            view (and were kept), or None where no viewpoint applied: none given, or the cloud
+            is not one camera's view from it (:func:`scarp.geometry.free_space.single_view`).
     """
 
     points: np.ndarray
@@ -89,6 +99,7 @@ class Completion:
     plane: np.ndarray | None = None
     probability: float | None = None
     observed: np.ndarray | None = None
+    free_space: float | None = None
 
     @property
     def with_observed(self) -> np.ndarray:
@@ -159,8 +170,7 @@ class Completer:
         card's weights instead of building one: building takes 0.7-1.7 s here, loading the
         weights a few milliseconds.
         """
-        from safetensors.torch import load_file
-
+        from scarp.inference.weights import read_weights
         from scarp.model import ScarpConfig, build_model
 
         if card.get("kind") != "scarp":
@@ -168,21 +178,25 @@ class Completer:
         config = ScarpConfig.from_dict(card["config"])
         misfit = f"{card['path']}: does not fit the config of its card"
         try:
-            state = load_file(card["path"])
+            state = read_weights(card["path"])
             if network is None or network.config != config:
                 model = build_model("scarp", config)
                 model.load_state_dict(state)
                 return cls(model, card["category"], card, refine=refine, clean=clean)
         except (RuntimeError, OSError) as error:
-            raise ScarpError(f"{misfit} ({str(error)[:200]})") from None
+            raise ScarpError(f"{misfit} ({one_line(error)})") from None
         expected = network.state_dict()
         if state.keys() != expected.keys() or any(state[k].shape != v.shape for k, v in expected.items()):
             raise ScarpError(f"{misfit} (its tensors differ from those of the network built for it)")
         weights = {k: v.to(expected[k].dtype) for k, v in state.items()}
         return cls(network, card["category"], card, refine=refine, clean=clean, weights=weights)
 
-    def complete(self, points: np.ndarray | Sequence[np.ndarray]) -> Completion | list[Completion]:
+    def complete(self, points: np.ndarray | Sequence[np.ndarray], *,
+                 viewpoint=CAMERA_ORIGIN) -> Completion | list[Completion]:
         """Complete one cloud (N, 3) or a batch: a (B, N, 3) array or a list of (N_i, 3) arrays.
+
+        ``viewpoint`` is the camera's position (3,) in the clouds' frame, a list of one per cloud
+        (None entries allowed), or None: no free-space check.
 
         Raises:
             ScarpError: fewer than 64 points, all points identical, or non-finite values.
@@ -191,11 +205,13 @@ class Completer:
         clouds = [points] if single else list(points)
         prepared = prepare_inputs(clouds, size=self.model.config.input_points, view_points=self.view_points,
                                   clean=self.clean)
-        results = self.complete_prepared(prepared)
+        results = self.complete_prepared(prepared, viewpoints=viewpoints_of(viewpoint, len(clouds)))
         return results[0] if single else results
 
-    def complete_prepared(self, prepared: Sequence["Prepared"]) -> list[Completion]:
-        """Complete clouds already made ready by :func:`prepare_input` at this model's sizes."""
+    def complete_prepared(self, prepared: Sequence["Prepared"],
+                          viewpoints: Sequence[np.ndarray | None] | None = None) -> list[Completion]:
+        """Complete clouds already made ready by :func:`prepare_input` at this model's sizes;
+        ``viewpoints``, one (3,) or None per cloud, as in :meth:`complete` (default: none)."""
         import torch
 
         inputs = torch.from_numpy(np.stack([p.local for p in prepared]).astype(np.float32))
@@ -205,10 +221,12 @@ class Completer:
             else:
                 out = torch.func.functional_call(self.model, self.weights, (inputs,))
             out = {k: v.double().numpy() for k, v in out.items()}
-        return [self._result(out, j, p) for j, p in enumerate(prepared)]
+        viewpoints = list(viewpoints) if viewpoints is not None else [None] * len(prepared)
+        return [self._result(out, j, p, v) for j, (p, v) in enumerate(zip(prepared, viewpoints))]
 
-    def _result(self, out: dict, j: int, prepared: "Prepared") -> Completion:
+    def _result(self, out: dict, j: int, prepared: "Prepared", viewpoint: np.ndarray | None) -> Completion:
         from scarp.geometry import align_to_observed
+        from scarp.geometry.free_space import free_space_agreement, single_view
 
         # The network ran on the input centred and divided by its extent; so does the refinement.
         points, rotation, translation = out["output"][j], out["rotation"][j], out["translation"][j]
@@ -216,11 +234,18 @@ class Completer:
             fix, shift = align_to_observed(points, prepared.local.astype(np.float64))
             points, rotation, translation = points @ fix.T + shift, fix @ rotation, translation @ fix.T + shift
         centre, extent = prepared.centre, prepared.extent
-        points = points * extent + centre
-        return Completion(points=points, canonical=out["canonical"][j], rotation=rotation,
+        points, canonical, free_space = points * extent + centre, out["canonical"][j], None
+        if viewpoint is not None and single_view(prepared.seen, viewpoint):
+            agree = free_space_agreement(points, prepared.seen, viewpoint)
+            if agree.any():
+                points, canonical, free_space = points[agree], canonical[agree], float(agree.mean())
+            else:
+                free_space = 0.0
+        return Completion(points=points, canonical=canonical, rotation=rotation,
                           translation=translation * extent + centre, scale=float(out["scale"][j] * extent),
                           category=self.category, score=explained_fraction(prepared.points, points),
-                          kept=prepared.kept, plane=prepared.plane, observed=prepared.points)
+                          kept=prepared.kept, plane=prepared.plane, observed=prepared.points,
+                          free_space=free_space)
 
 
 @dataclass(frozen=True)
@@ -233,6 +258,8 @@ class Prepared:
         centre: (3,) and extent: the mean and RMS radius of ``points``.
         kept: (N,) bool, the input points taken for the object's.
         plane: (4,) the support removed, or None.
+        seen: (N, 3) float64 every input point, cleaned or not: what the camera saw. A table
+            or a stray point the cleaning removed still shows space the camera saw to be empty.
     """
 
     local: np.ndarray
@@ -241,6 +268,7 @@ class Prepared:
     extent: float
     kept: np.ndarray
     plane: np.ndarray | None
+    seen: np.ndarray
 
 
 def prepare_input(cloud: np.ndarray, *, size: int, view_points: int = TRAINING_VIEW_POINTS, clean: bool = True,
@@ -290,7 +318,7 @@ def prepare_inputs(clouds: Sequence[np.ndarray], *, size: int, view_points: int 
 
 def _normalised(cloud: np.ndarray, *, view_points: int, clean: bool, name: str):
     """The steps of :func:`prepare_input` before the sampling: ``(local, points, centre, extent, kept,
-    plane)`` with ``local`` the (K, 3) float32 tensor ``(points − centre) / extent``."""
+    plane, seen)`` with ``local`` the (K, 3) float32 tensor ``(points − centre) / extent``."""
     import torch
 
     from scarp.geometry import clean_cloud
@@ -302,10 +330,10 @@ def _normalised(cloud: np.ndarray, *, view_points: int, clean: bool, name: str):
         raise ScarpError(f"{name}: {len(cloud)} points; completion needs at least {MIN_POINTS}")
     if not np.isfinite(cloud).all():
         raise ScarpError(f"{name}: has NaN or Inf coordinates")
-    kept, plane = np.ones(len(cloud), dtype=bool), None
+    seen, kept, plane = cloud, np.ones(len(cloud), dtype=bool), None
     if clean:
         cleaned = clean_cloud(cloud)
-        kept, plane, cloud = cleaned.kept, cleaned.plane, cleaned.points
+        kept, plane, cloud = cleaned.kept, cleaned.plane, cloud[cleaned.kept]
     if len(cloud) > view_points:
         # The network learnt on views of this many points; FPS of a denser view is another input.
         cloud = cloud[np.sort(np.random.default_rng(0).choice(len(cloud), view_points, replace=False))]
@@ -314,4 +342,18 @@ def _normalised(cloud: np.ndarray, *, view_points: int, clean: bool, name: str):
     if not extent > 1e-12 * max(1.0, np.abs(centre).max()):
         raise ScarpError(f"{name}: all points are identical; there is no shape to complete")
     local = torch.from_numpy(((cloud - centre) / extent).astype(np.float32))
-    return local, cloud, centre, extent, kept, plane
+    return local, cloud, centre, extent, kept, plane, seen
+
+
+def viewpoints_of(viewpoint, count: int) -> list[np.ndarray | None]:
+    """One viewpoint (3,) or None per cloud, from what :meth:`Completer.complete` takes."""
+    if viewpoint is None:
+        return [None] * count
+    if isinstance(viewpoint, np.ndarray) and viewpoint.shape == (3,):
+        return [viewpoint.astype(np.float64)] * count
+    viewpoints = [None if v is None else np.asarray(v, dtype=np.float64) for v in viewpoint]
+    if len(viewpoints) == 3 and all(v is not None and v.ndim == 0 for v in viewpoints):
+        return [np.array([float(v) for v in viewpoints])] * count
+    if len(viewpoints) != count or any(v is not None and v.shape != (3,) for v in viewpoints):
+        raise ScarpError(f"viewpoint: give one (3,) position, or one (or None) per cloud for {count} clouds")
+    return viewpoints

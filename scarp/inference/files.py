@@ -119,9 +119,25 @@ def completers(*, category: str, weights: str | None, refine: bool = True, clean
     return [Completer.from_pretrained(category, **options)]
 
 
-def best_completions(models: Sequence[Completer], clouds: Sequence[np.ndarray]) -> list[Completion]:
-    """Each cloud's completion by the model whose completion explains the observed points best."""
-    runs = [model.complete(list(clouds)) for model in models]
+def check_among(category: str, weights: str | None, among: Sequence[str] | None) -> None:
+    """``--categories``: known names, and only with ``--category auto`` and no ``--weights``."""
+    from scarp.data.shapes import CATEGORIES
+
+    if among is None:
+        return
+    unknown = sorted(set(among) - set(CATEGORIES))
+    if unknown or not among:
+        raise ScarpError(f"--categories: unknown {', '.join(unknown) or 'empty list'}; "
+                         f"choose from {', '.join(CATEGORIES)}")
+    if category != "auto" or weights:
+        raise ScarpError("--categories narrows --category auto; it takes no --category or --weights")
+
+
+def best_completions(models: Sequence[Completer], clouds: Sequence[np.ndarray],
+                     viewpoints: Sequence[np.ndarray | None] | None = None) -> list[Completion]:
+    """Each cloud's completion by the model whose completion explains the observed points best;
+    ``viewpoints`` (one (3,) or None per cloud; None: none at all) as in :meth:`Completer.complete`."""
+    runs = [model.complete(list(clouds), viewpoint=viewpoints) for model in models]
     return [max((run[k] for run in runs), key=lambda c: c.score) for k in range(len(clouds))]
 
 
@@ -136,13 +152,40 @@ def pose_record(item: str, completion: Completion) -> dict:
                 translation=completion.translation.tolist(), scale=completion.scale,
                 matrix=pose_matrix(completion.rotation, completion.translation, completion.scale).tolist(),
                 category=completion.category, probability=completion.probability, score=completion.score,
-                observed_points=int(completion.kept.sum()), input_points=len(completion.kept))
+                free_space=completion.free_space, observed_points=int(completion.kept.sum()),
+                input_points=len(completion.kept))
 
 
-def _read(item: Item, format: str | None, sample: int | None) -> np.ndarray:
+def parse_viewpoint(text: str) -> str | tuple[float, float, float]:
+    """``--viewpoint``: ``auto``, ``none`` or ``X,Y,Z``, checked."""
+    if text in ("auto", "none"):
+        return text
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not np.isfinite(values).all():
+        raise ScarpError(f"--viewpoint: expected auto, none or X,Y,Z (three numbers), not {text!r}")
+    return values
+
+
+def viewpoint_of(option: str | tuple, cloud) -> np.ndarray | None:
+    """The camera position to check a completion of ``cloud`` (a :class:`~scarp.io.PointCloud`)
+    against: ``auto`` takes the file's own (a PCD's ``VIEWPOINT``) or else the origin of its frame,
+    where a depth camera puts itself; ``none`` gives None; ``(x, y, z)`` that point."""
+    from scarp.geometry.free_space import CAMERA_ORIGIN
+
+    if option == "none":
+        return None
+    if option == "auto":
+        return CAMERA_ORIGIN if cloud.viewpoint is None else cloud.viewpoint
+    return np.asarray(option, dtype=np.float64)
+
+
+def _read(item: Item, format: str | None, sample: int | None):
     from scarp.io import read_points
 
-    return read_points(item.source, format=format if item.source == "-" else None, sample=sample).points
+    return read_points(item.source, format=format if item.source == "-" else None, sample=sample)
 
 
 def _batches(items: Sequence[Item], size: int = BATCH) -> Iterator[list[Item]]:
@@ -151,6 +194,9 @@ def _batches(items: Sequence[Item], size: int = BATCH) -> Iterator[list[Item]]:
 
 
 def _load_batch(batch: list[Item], format: str | None, sample: int | None, summary: Summary, pool=None):
+    """``(item, cloud)`` for each file of ``batch`` that reads, ``cloud`` a :class:`~scarp.io.PointCloud`;
+    failures go to ``summary``."""
+
     def attempt(item: Item):
         try:
             return item, _read(item, format, sample), None
@@ -181,13 +227,16 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
                    format: str | None = None, pose_json: bool = False, skip_existing: bool = False,
                    overwrite: bool = False, glob: str = "*", sample: int | None = None, workers: int = 1,
                    jobs: int = 0, refine: bool = True, clean: bool = True, ray: str | None = None,
+                   viewpoint: str | tuple = "auto", among: Sequence[str] | None = None,
                    progress: Callable[[int], None] | None = None) -> Summary:
     """Complete every input and write one output each (see the module docstring).
 
     ``out`` None writes each result where :func:`default_output` says. Each output is the
     completion followed by the observed points the network saw (:attr:`Completion.with_observed`);
     ``observed=False`` writes the completion alone, ``merge`` adds every input point the cleaning
-    kept instead.
+    kept instead. ``viewpoint`` (``auto``, ``none`` or ``(x, y, z)``, see :func:`viewpoint_of`) says
+    where the camera was, so that completion points in space it saw to be empty are dropped.
+    ``among`` narrows ``auto`` to those categories.
     ``workers`` threads read the files of each batch in parallel. ``jobs``
     processes complete batches side by side (0: one per core; a single batch,
     stdin and stdout stay in this process). ``ray`` (``local``, ``auto`` or
@@ -196,6 +245,7 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
     """
     from scarp.io import format_of
 
+    check_among(category, weights, among)
     if skip_existing and overwrite:
         raise ScarpError("--skip-existing and --overwrite contradict each other; choose one")
     if workers < 1:
@@ -238,13 +288,15 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
 
         complete_on_ray(address=ray, items=pending, target=target, summary=summary, progress=progress,
                         category=category, weights=weights, refine=refine, clean=clean, format=format,
-                        sample=sample, merge=merge, observed=observed, pose_json=pose_json)
+                        sample=sample, merge=merge, observed=observed, pose_json=pose_json, viewpoint=viewpoint,
+                        among=among)
         return summary
     batches = list(_batches(pending))
     jobs = min(jobs or _cores(), len(batches))
-    options = dict(category=category, weights=weights, refine=refine, clean=clean)
+    options = dict(category=category, weights=weights, refine=refine, clean=clean,
+                   among=tuple(among) if among is not None else None)
     writing = dict(format=format, sample=sample, merge=merge, observed=observed, pose_json=pose_json,
-                   workers=workers)
+                   workers=workers, viewpoint=viewpoint)
     if jobs > 1 and out != "-" and not any(item.source == "-" for item in pending):
         _complete_in_processes(batches, jobs, summary, options=options, writing=writing, target=target,
                                progress=progress)
@@ -292,9 +344,17 @@ _worker_models: dict = {}
 
 
 def _start_worker(threads: int) -> None:
+    import signal
+
     import torch
 
     torch.set_num_threads(threads)
+    # The pool ends its workers with SIGTERM after a Ctrl-C: let a file being written clean up.
+    signal.signal(signal.SIGTERM, _interrupt)
+
+
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
 
 
 def _worker_batch(task: tuple) -> Summary:
@@ -310,7 +370,7 @@ def _worker_batch(task: tuple) -> Summary:
 
 def _complete_batch(batch: list[Item], models: Sequence[Completer], summary: Summary, *, target: Callable,
                     format: str | None, sample: int | None, merge: bool, observed: bool, pose_json: bool,
-                    workers: int = 1) -> None:
+                    workers: int = 1, viewpoint: str | tuple = "auto") -> None:
     from scarp.io import write_points
     from scarp.io.atomic import atomic_write
 
@@ -320,20 +380,21 @@ def _complete_batch(batch: list[Item], models: Sequence[Completer], summary: Sum
     else:
         loaded = _load_batch(batch, format, sample, summary)
     try:
-        results = best_completions(models, [cloud for _, cloud in loaded]) if loaded else []
+        results = best_completions(models, [cloud.points for _, cloud in loaded],
+                                   [viewpoint_of(viewpoint, cloud) for _, cloud in loaded]) if loaded else []
     except ScarpError:
         # One bad cloud fails the whole batch: redo it cloud by cloud to find which.
         results = []
         for item, cloud in loaded:
             try:
-                results.append(best_completions(models, [cloud])[0])
+                results.append(best_completions(models, [cloud.points], [viewpoint_of(viewpoint, cloud)])[0])
             except ScarpError as error:
                 summary.failures.append((item.source, str(error)))
                 results.append(None)
     for (item, cloud), result in zip(loaded, results):
         if result is None:
             continue
-        points = written_points(result, cloud, merge=merge, observed=observed)
+        points = written_points(result, cloud.points, merge=merge, observed=observed)
         path = target(item)
         try:
             if path != "-":
@@ -351,10 +412,12 @@ def _complete_batch(batch: list[Item], models: Sequence[Completer], summary: Sum
 
 def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | None = None, glob: str = "*",
                format: str | None = None, sample: int | None = None, refine: bool = True, clean: bool = True,
-               ray: str | None = None, summary: Summary | None = None,
+               ray: str | None = None, viewpoint: str | tuple = "auto", among: Sequence[str] | None = None,
+               summary: Summary | None = None,
                progress: Callable[[int], None] | None = None) -> Iterator[dict]:
-    """The pose record of every input that succeeds; failures go to ``summary``. ``ray`` as in
-    :func:`complete_files` (records then come in the order they finish)."""
+    """The pose record of every input that succeeds; failures go to ``summary``. ``ray`` and
+    ``viewpoint`` as in :func:`complete_files` (on Ray, records come in the order they finish)."""
+    check_among(category, weights, among)
     summary = summary if summary is not None else Summary()
     items = expand_inputs(inputs, glob=glob)
     if ray:
@@ -363,13 +426,14 @@ def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | 
         from scarp.inference.ray_batch import pose_on_ray
 
         yield from pose_on_ray(address=ray, items=items, summary=summary, progress=progress, category=category,
-                               weights=weights, refine=refine, clean=clean, format=format, sample=sample)
+                               weights=weights, refine=refine, clean=clean, format=format, sample=sample,
+                               viewpoint=viewpoint, among=among)
         return
-    models = completers(category=category, weights=weights, refine=refine, clean=clean)
+    models = completers(category=category, weights=weights, refine=refine, clean=clean, among=among)
     for batch in _batches(items):
         for item, cloud in _load_batch(batch, format, sample, summary):
             try:
-                completion = best_completions(models, [cloud])[0]
+                completion = best_completions(models, [cloud.points], [viewpoint_of(viewpoint, cloud)])[0]
             except ScarpError as error:
                 summary.failures.append((item.source, str(error)))
                 continue
@@ -381,7 +445,8 @@ def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | 
 
 def canonicalize_file(*, input: str, out: str | None = None, category: str = "auto", weights: str | None = None,
                       completed: bool = False, format: str | None = None, sample: int | None = None,
-                      refine: bool = True, clean: bool = True, overwrite: bool = False) -> dict:
+                      refine: bool = True, clean: bool = True, overwrite: bool = False,
+                      viewpoint: str | tuple = "auto") -> dict:
     """Map the observed points to the canonical frame, ``q = (x − t) R / s``; with ``completed``
     also write the canonical completion to ``<out stem>_completed<suffix>``. ``out`` None writes
     ``<input>.canonical<suffix>`` beside the input, or stdout for ``-``. The record's ``out`` says where."""
@@ -393,9 +458,10 @@ def canonicalize_file(*, input: str, out: str | None = None, category: str = "au
     if out != "-" and Path(out).exists() and not overwrite:
         raise ScarpError(f"{out} exists; pass --overwrite to replace it")
     fmt = format_of(out, format)
-    cloud = _read(item, format, sample)
+    read = _read(item, format, sample)
+    cloud = read.points
     models = completers(category=category, weights=weights, refine=refine, clean=clean)
-    completion = best_completions(models, [cloud])[0]
+    completion = best_completions(models, [cloud], [viewpoint_of(viewpoint, read)])[0]
     write_points(out, invert_pose(cloud, completion.rotation, completion.translation, completion.scale), format=format)
     if completed:
         if out == "-":

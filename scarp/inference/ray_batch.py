@@ -55,11 +55,13 @@ def _workers(ray) -> int:
 class _CompleteActor:
     """Holds the models; completes and writes the files of each block it is given."""
 
-    def __init__(self, *, category, weights, refine, clean, format, sample, merge, observed, pose_json):
+    def __init__(self, *, category, weights, refine, clean, format, sample, merge, observed, pose_json, viewpoint,
+                 among):
         from scarp.inference.files import completers
 
-        self.models = completers(category=category, weights=weights, refine=refine, clean=clean)
-        self.options = dict(format=format, sample=sample, merge=merge, observed=observed, pose_json=pose_json)
+        self.models = completers(category=category, weights=weights, refine=refine, clean=clean, among=among)
+        self.options = dict(format=format, sample=sample, merge=merge, observed=observed, pose_json=pose_json,
+                            viewpoint=viewpoint)
 
     def __call__(self, block: dict) -> dict:
         import numpy as np
@@ -79,24 +81,25 @@ class _CompleteActor:
 class _PoseActor:
     """Holds the models; returns the pose record of each file of a block, as JSON."""
 
-    def __init__(self, *, category, weights, refine, clean, format, sample):
+    def __init__(self, *, category, weights, refine, clean, format, sample, viewpoint, among):
         from scarp.inference.files import completers
 
-        self.models = completers(category=category, weights=weights, refine=refine, clean=clean)
-        self.format, self.sample = format, sample
+        self.models = completers(category=category, weights=weights, refine=refine, clean=clean, among=among)
+        self.format, self.sample, self.viewpoint = format, sample, viewpoint
 
     def __call__(self, block: dict) -> dict:
         import json
 
         import numpy as np
 
-        from scarp.inference.files import Item, _read, best_completions, pose_record
+        from scarp.inference.files import Item, _read, best_completions, pose_record, viewpoint_of
 
         records, messages = [], []
         for source in (str(s) for s in block["source"]):
             try:
                 cloud = _read(Item(source, Path(source).name), self.format, self.sample)
-                records.append(json.dumps(pose_record(source, best_completions(self.models, [cloud])[0])))
+                completion = best_completions(self.models, [cloud.points], [viewpoint_of(self.viewpoint, cloud)])[0]
+                records.append(json.dumps(pose_record(source, completion)))
                 messages.append("")
             except ScarpError as error:
                 records.append("")

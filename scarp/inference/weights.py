@@ -14,7 +14,7 @@ import os
 import sys
 from pathlib import Path
 
-from scarp.errors import ScarpError
+from scarp.errors import ScarpError, one_line
 
 
 def weights_folder() -> Path:
@@ -34,12 +34,26 @@ def sha256_of(path: str | os.PathLike) -> str:
     return digest.hexdigest()
 
 
+def read_weights(path: str | os.PathLike) -> dict:
+    """The tensors of a ``.safetensors`` file by name.
+
+    Raises:
+        ScarpError: the file is missing, truncated or not safetensors.
+    """
+    from safetensors import SafetensorError
+    from safetensors.torch import load_file
+
+    try:
+        return load_file(str(path))
+    except (SafetensorError, OSError, ValueError) as error:
+        raise ScarpError(f"{path}: not a readable safetensors file ({one_line(error, 160)}); "
+                         "it may be truncated: train or export it again") from None
+
+
 def load_run(folder: str | os.PathLike):
     """The model of a run folder (``config.json`` + ``model.safetensors``), or of installed weights
     (a card or its ``.safetensors``, float16 loaded as float32), in eval mode, and its run config
     (for a card: ``kind``, ``category``, ``model``, ``options``, ``data_recipe`` and ``sha256`` from it)."""
-    from safetensors.torch import load_file
-
     from scarp.model import ScarpConfig, build_model
 
     run = Path(folder)
@@ -48,15 +62,21 @@ def load_run(folder: str | os.PathLike):
         saved = dict(kind=card["kind"], category=card.get("category"), model=card["config"],
                      options=card.get("training", {}).get("options", {}), data_recipe=card["data"]["recipe"],
                      sha256=card["sha256"])
-        state = {k: v.float() if v.is_floating_point() else v for k, v in load_file(card["path"]).items()}
+        state = {k: v.float() if v.is_floating_point() else v for k, v in read_weights(card["path"]).items()}
     else:
         if not (run / "config.json").is_file() or not (run / "model.safetensors").is_file():
             raise ScarpError(f"{folder}: needs config.json and model.safetensors, as `scarp train` writes them, "
                              "or give a weights card")
-        saved = json.loads((run / "config.json").read_text())
-        state = load_file(str(run / "model.safetensors"))
-    model = build_model(saved["kind"], ScarpConfig.from_dict(saved["model"]))
-    model.load_state_dict(state)
+        try:
+            saved = json.loads((run / "config.json").read_text())
+        except ValueError as error:
+            raise ScarpError(f"{run / 'config.json'}: not JSON ({error})") from None
+        state = read_weights(run / "model.safetensors")
+    try:
+        model = build_model(saved["kind"], ScarpConfig.from_dict(saved["model"]))
+        model.load_state_dict(state)
+    except (KeyError, TypeError, RuntimeError) as error:
+        raise ScarpError(f"{folder}: its weights do not fit its config ({one_line(error)})") from None
     return model.eval(), saved
 
 

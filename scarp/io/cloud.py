@@ -17,11 +17,14 @@ class PointCloud:
         points: (N, 3) float32 or float64 coordinates, row vectors.
         normals: (N, 3) float32 normals, or None.
         colors: (N, 3) uint8 RGB colours, or None.
+        viewpoint: (3,) float64 position of the sensor that took the points, in their frame, where
+            the file says (a PCD's ``VIEWPOINT``), or None.
     """
 
     points: np.ndarray
     normals: np.ndarray | None = None
     colors: np.ndarray | None = None
+    viewpoint: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.points)

@@ -21,7 +21,9 @@ def read_pcd(stream: BinaryIO, name: str) -> PointCloud:
         name: file name for error messages.
 
     Returns:
-        PointCloud with points (N, 3), and normals and colours when present.
+        PointCloud with points (N, 3), normals and colours when present, and the sensor's
+        position: the translation of ``VIEWPOINT`` (tx ty tz qw qx qy qz; its rotation turns the
+        sensor, not the points, so it does not enter).
     """
     from pypcd4 import PointCloud as Pcd
 
@@ -43,7 +45,8 @@ def read_pcd(stream: BinaryIO, name: str) -> PointCloud:
         if packed.dtype.itemsize != 4:
             raise ScarpError(f"{name}: PCD rgb field must be 4 bytes, not {packed.dtype.itemsize}")
         colors = Pcd.decode_rgb(packed.view(np.float32))
-    return PointCloud(points, normals, colors)
+    viewpoint = np.asarray(pcd.metadata.viewpoint[:3], dtype=np.float64)
+    return PointCloud(points, normals, colors, viewpoint)
 
 
 def _check_sizes(stream: BinaryIO, name: str) -> None:

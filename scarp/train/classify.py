@@ -23,17 +23,17 @@ from scarp.errors import ScarpError
 
 def _labelled_inputs(data: Sequence[str], categories: list[str], split: str, per_category: int,
                      input_points: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """The network inputs and labels of ``split`` of every dataset that has it."""
+    from scarp.data.records import has_split, read_meta
     from scarp.train.loop import cached_network_inputs
 
-    from scarp.data.records import read_meta
-
-    rng = np.random.default_rng(seed)
     inputs, labels = [], []
     for folder in data:
+        if not has_split(folder, split):
+            continue
         label = categories.index(read_meta(folder)["category"])
-        views = cached_network_inputs(folder, split, input_points, workers=len(os.sched_getaffinity(0)))
-        if per_category and len(views) > per_category:
-            views = views[np.sort(rng.choice(len(views), per_category, replace=False))]
+        views = cached_network_inputs(folder, split, input_points, workers=len(os.sched_getaffinity(0)),
+                                      draw=per_category, seed=seed)
         inputs.append(views)
         labels.append(np.full(len(views), label))
     return np.concatenate(inputs), np.concatenate(labels)
@@ -55,7 +55,9 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
     """Train a :class:`~scarp.model.classifier.CategoryClassifier` on several datasets.
 
     Args:
-        data: dataset folders, one or more per category, each with train and val splits.
+        data: dataset folders, one or more per category; each category needs a train and a val
+            split among its datasets (views of meshes, ``scarp data from-meshes --split train``,
+            may add training views alone).
         out: run folder to create (must be empty or absent).
         epochs, max_minutes: stop after whichever comes first.
         per_category: training views drawn of each dataset (0: all), so that no category dominates.
@@ -164,7 +166,7 @@ def confusion_matrix(*, model, data: Sequence[str], split: str = "test", limit: 
             views = load_split(folder, split)["partial"]
             views = views[:limit] if limit else views
             predicted = np.array([model.categories.index(c.category) for k in range(0, len(views), 64)
-                                  for c in pipeline.complete(list(views[k:k + 64]))], dtype=int)
+                                  for c in pipeline.complete(list(views[k:k + 64]), viewpoint=None)], dtype=int)
         row = np.bincount(predicted, minlength=len(model.categories))
         rows.append(row.tolist())
         counts.append(len(views))

@@ -79,20 +79,37 @@ def network_inputs(partial: np.ndarray, count: int, *, workers: int = 1) -> np.n
     return np.stack([_prepared_view(job) for job in jobs])
 
 
-def cached_network_inputs(folder: str | os.PathLike, split: str, count: int, *, workers: int = 1) -> np.ndarray:
+def cached_network_inputs(folder: str | os.PathLike, split: str, count: int, *, workers: int = 1,
+                          draw: int = 0, seed: int = 0) -> np.ndarray:
     """:func:`network_inputs` of a split, cached beside its shards as ``inputs-<count>.npy``.
 
     Cleaning every view takes minutes for a large split, and each run on the
     same records needs the same inputs; the first run fills the cache with
-    every core.
+    every core. ``draw`` > 0 takes that many views at random (``seed``), in
+    their order, cached as ``inputs-<count>-draw<draw>-seed<seed>.npy`` unless
+    the whole split's inputs are cached already.
     """
     from scarp.data.records import load_split
     from scarp.io.atomic import atomic_write
 
-    path = Path(folder) / split / f"inputs-{count}.npy"
+    whole = Path(folder) / split / f"inputs-{count}.npy"
+    views = None
+    if draw:
+        path = whole.with_name(f"inputs-{count}-draw{draw}-seed{seed}.npy")
+        views = load_split(folder, split)["partial"]
+        if len(views) > draw:
+            index = np.sort(np.random.default_rng(seed).choice(len(views), draw, replace=False))
+            if whole.is_file():
+                return np.load(whole)[index]
+            views = views[index]
+        else:
+            path = whole
+    else:
+        path = whole
     if path.is_file():
         return np.load(path)
-    inputs = network_inputs(load_split(folder, split)["partial"], count, workers=workers)
+    views = load_split(folder, split)["partial"] if views is None else views
+    inputs = network_inputs(views, count, workers=workers)
     atomic_write(path, lambda stream: np.save(stream, inputs))
     return inputs
 

@@ -1,0 +1,131 @@
+"""Agreement of points with what one depth camera saw: the space it saw to be empty.
+
+A camera at ``viewpoint`` that recorded ``seen`` (row vectors, in the same frame) saw empty space
+along each of its rays up to the point the ray hit, and past the object wherever no ray hit it. A
+point ``p`` contradicts the view when
+
+- its ray passes beside the seen points, further than ``silhouette`` ray spacings from every seen
+  ray: the camera saw past the object there; or
+- its ray runs within ``ray`` spacings of seen rays that all hit a surface further away than ``p``
+  by more than ``margin`` times the seen points' RMS radius: ``p`` floats in front of what was seen.
+
+Rays are compared in the pinhole (gnomonic) projection onto the plane normal to the seen points'
+mean direction from the viewpoint. Only distances in that plane and ratios of lengths enter, so the
+verdicts are unchanged when the points and the viewpoint move, turn and scale together. The ray
+spacing is the median distance between neighbouring seen rays, so the tests follow the camera's
+resolution, whatever it is.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+CAMERA_ORIGIN = np.zeros(3)
+"""The viewpoint of a cloud in its depth camera's own frame."""
+MAX_HALF_ANGLE_DEG = 60.0
+"""A single view's points lie within this angle of their mean direction from the camera."""
+
+
+def _projection(seen: np.ndarray, viewpoint: np.ndarray):
+    """(3, 3) orthonormal basis whose third row is the seen points' mean direction, or None when
+    the directions do not agree enough for one camera's field of view."""
+    directions = seen - viewpoint
+    directions = directions / np.linalg.norm(directions, axis=1, keepdims=True).clip(1e-300)
+    axis = directions.mean(axis=0)
+    if np.linalg.norm(axis) < 1e-9:
+        return None
+    axis = axis / np.linalg.norm(axis)
+    if np.min(directions @ axis) < np.cos(np.radians(MAX_HALF_ANGLE_DEG)):
+        return None
+    helper = np.eye(3)[np.argmin(np.abs(axis))]
+    first = np.cross(axis, helper)
+    first /= np.linalg.norm(first)
+    return np.stack([first, np.cross(axis, first), axis])
+
+
+def _pixels(points: np.ndarray, viewpoint: np.ndarray, basis: np.ndarray):
+    """Image-plane coordinates (N, 2), range along the ray (N,) and whether each point is in front."""
+    local = (points - viewpoint) @ basis.T
+    ahead = local[:, 2] > 1e-12 * np.abs(local).max(initial=1.0)
+    depth = np.where(ahead, local[:, 2], 1.0)
+    return local[:, :2] / depth[:, None], np.linalg.norm(local, axis=1), ahead
+
+
+def _seen_rays(seen: np.ndarray, viewpoint: np.ndarray):
+    from scipy.spatial import cKDTree
+
+    basis = _projection(seen, viewpoint)
+    if basis is None:
+        return None
+    pixels, ranges, ahead = _pixels(seen, viewpoint, basis)
+    if not ahead.all():
+        return None
+    tree = cKDTree(pixels)
+    spacing = float(np.median(tree.query(pixels, k=2)[0][:, 1]))
+    if not spacing > 0:
+        return None
+    return basis, tree, pixels, ranges, spacing
+
+
+def _nearest_range(tree, ranges: np.ndarray, pixels: np.ndarray, radius: float, k: int = 16) -> np.ndarray:
+    """The least range of the seen rays (at most ``k``) within ``radius`` of each pixel, inf if none."""
+    _, index = tree.query(pixels, k=k, distance_upper_bound=radius)
+    return np.append(ranges, np.inf)[index].min(axis=1)
+
+
+def single_view(seen: np.ndarray, viewpoint: np.ndarray, *, hidden: float = 0.02, margin: float = 0.05) -> bool:
+    """Whether ``seen`` looks like one depth camera's view from ``viewpoint``.
+
+    All points must lie in front of the camera within 60° of their mean direction, and at most
+    ``hidden`` of them may lie behind another seen point on nearly the same ray (a camera records
+    only the first hit). A cloud merged from several views, or a wrong viewpoint, fails.
+
+    Args:
+        seen: (N, 3) observed points, N >= 3.
+        viewpoint: (3,) the camera's position in the points' frame.
+        hidden: largest share of points hidden behind others.
+        margin: how much further than another point on its ray a point must be to count as
+            hidden, in units of the points' RMS radius.
+    """
+    seen, viewpoint = np.asarray(seen, dtype=np.float64), np.asarray(viewpoint, dtype=np.float64)
+    rays = _seen_rays(seen, viewpoint)
+    if rays is None:
+        return False
+    _, tree, pixels, ranges, spacing = rays
+    gap = margin * np.sqrt(((seen - seen.mean(axis=0)) ** 2).sum(axis=1).mean())
+    nearest = _nearest_range(tree, ranges, pixels, 0.5 * spacing)
+    return float(np.mean(ranges > nearest + gap)) <= hidden
+
+
+def free_space_agreement(points: np.ndarray, seen: np.ndarray, viewpoint: np.ndarray, *,
+                         silhouette: float = 2.0, ray: float = 1.5, margin: float = 0.05) -> np.ndarray:
+    """Which points agree with the camera's view: neither beside its silhouette nor in front of it.
+
+    Args:
+        points: (M, 3) points to test, e.g. a completion, in the frame of ``seen``.
+        seen: (N, 3) the camera's points of the object, N >= 3.
+        viewpoint: (3,) the camera's position in the same frame.
+        silhouette: how far outside the seen rays, in ray spacings, a point's ray may pass.
+        ray: how close, in ray spacings, a seen ray must be to a point's ray to vouch for its range.
+        margin: how far in front of the seen surface a point may lie, in units of the seen points'
+            RMS radius.
+
+    Returns:
+        (M,) bool, True where the point agrees. Points behind the camera agree (it saw nothing
+        there), and so does every point when ``seen`` does not fit one camera's field of view.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    seen, viewpoint = np.asarray(seen, dtype=np.float64), np.asarray(viewpoint, dtype=np.float64)
+    agree = np.ones(len(points), dtype=bool)
+    rays = _seen_rays(seen, viewpoint)
+    if rays is None or not len(points):
+        return agree
+    basis, tree, _, seen_ranges, spacing = rays
+    pixels, ranges, ahead = _pixels(points, viewpoint, basis)
+    distance, _ = tree.query(pixels[ahead], k=1)
+    outside = distance > silhouette * spacing
+    gap = margin * np.sqrt(((seen - seen.mean(axis=0)) ** 2).sum(axis=1).mean())
+    nearest = _nearest_range(tree, seen_ranges, pixels[ahead], ray * spacing)
+    in_front = np.isfinite(nearest) & (ranges[ahead] < nearest - gap)
+    agree[np.flatnonzero(ahead)] = ~(outside | in_front)
+    return agree

@@ -1,0 +1,181 @@
+"""The free-space check: against a naive reference, on a sphere seen by a camera, and equivariance."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from scarp.geometry.free_space import free_space_agreement, single_view
+
+
+def sphere_view(rng, *, radius=1.0, centre=(0.0, 0.0, 5.0), pixels=48):
+    """A pinhole camera at the origin looking down +z at a sphere: the first hit of each pixel's ray.
+
+    Returns the seen points (N, 3) and the full sphere's surface (M, 3)."""
+    centre = np.asarray(centre)
+    u, v = np.meshgrid(np.linspace(-0.3, 0.3, pixels), np.linspace(-0.3, 0.3, pixels))
+    rays = np.stack([u.ravel(), v.ravel(), np.ones(u.size)], axis=1)
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    along = rays @ centre
+    disc = along ** 2 - (centre @ centre - radius ** 2)
+    hit = disc > 0
+    seen = rays[hit] * (along[hit] - np.sqrt(disc[hit]))[:, None]
+    full = rng.normal(size=(2000, 3))
+    full = centre + radius * full / np.linalg.norm(full, axis=1, keepdims=True)
+    return seen, full
+
+
+def naive_agreement(points, seen, viewpoint, silhouette, ray, margin):
+    """Point by point, with explicit angles from the seen points' mean direction."""
+    d = (seen - viewpoint) / np.linalg.norm(seen - viewpoint, axis=1, keepdims=True)
+    axis = d.mean(axis=0) / np.linalg.norm(d.mean(axis=0))
+
+    def pixel(p):
+        w = p - viewpoint
+        forward = w @ axis
+        return (w - forward * axis) / forward, np.linalg.norm(w), forward > 0
+
+    seen_pixels = np.array([pixel(s)[0] for s in seen])
+    seen_ranges = np.linalg.norm(seen - viewpoint, axis=1)
+    gaps = [np.sort(np.linalg.norm(seen_pixels - q, axis=1))[1] for q in seen_pixels]
+    spacing = np.median(gaps)
+    rms = np.sqrt(((seen - seen.mean(axis=0)) ** 2).sum(axis=1).mean())
+    out = []
+    for p in points:
+        q, r, ahead = pixel(p)
+        if not ahead:
+            out.append(True)
+            continue
+        dist = np.linalg.norm(seen_pixels - q, axis=1)
+        outside = dist.min() > silhouette * spacing
+        near = dist <= ray * spacing
+        in_front = near.any() and r < seen_ranges[near].min() - margin * rms
+        out.append(not (outside or in_front))
+    return np.array(out)
+
+
+def test_agreement_matches_a_naive_reference():
+    rng = np.random.default_rng(0)
+    seen, full = sphere_view(rng, pixels=24)
+    points = np.vstack([full[:300], rng.uniform([-2, -2, 2], [2, 2, 8], size=(300, 3))])
+    fast = free_space_agreement(points, seen, np.zeros(3), silhouette=2.0, ray=1.5, margin=0.05)
+    slow = naive_agreement(points, seen, np.zeros(3), 2.0, 1.5, 0.05)
+    # Far fewer than all of them agree, so the comparison is not trivially all True.
+    assert 0.2 < slow.mean() < 0.9
+    assert (fast == slow).mean() > 0.99
+
+
+def test_the_whole_sphere_agrees_and_free_space_does_not():
+    rng = np.random.default_rng(1)
+    seen, full = sphere_view(rng)
+    viewpoint = np.zeros(3)
+    assert free_space_agreement(full, seen, viewpoint).mean() > 0.99
+    beside = np.array([[2.0, 0.0, 5.0], [0.0, -1.6, 5.5]])       # the camera saw past the sphere there
+    in_front = np.array([[0.0, 0.0, 3.0], [0.2, 0.1, 3.5]])       # between the camera and the surface
+    behind = np.array([[0.0, 0.0, 5.5], [0.1, 0.0, 7.0]])         # hidden by the seen surface
+    assert not free_space_agreement(beside, seen, viewpoint).any()
+    assert not free_space_agreement(in_front, seen, viewpoint).any()
+    assert free_space_agreement(behind, seen, viewpoint).all()
+
+
+def test_a_view_is_one_view_and_a_merged_scan_is_not():
+    rng = np.random.default_rng(2)
+    seen, full = sphere_view(rng)
+    assert single_view(seen, np.zeros(3))
+    assert not single_view(full, np.zeros(3))                     # both sides: points hide others
+    assert not single_view(seen, seen.mean(axis=0))               # a viewpoint inside the cloud
+    assert not single_view(seen, np.array([8.0, 0.0, 5.0]))       # from the side, rays cross the cap twice
+    # Where the cloud says it is not a view, no point is refused.
+    assert free_space_agreement(np.array([[9.0, 9.0, 9.0]]), seen, seen.mean(axis=0)).all()
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_agreement_is_invariant_when_everything_moves_together(seed):
+    rng = np.random.default_rng(seed)
+    seen, full = sphere_view(rng)
+    points = np.vstack([full, rng.uniform([-2, -2, 2], [2, 2, 8], size=(500, 3))])
+    before = free_space_agreement(points, seen, np.zeros(3))
+    rotation = Rotation.random(random_state=seed).as_matrix()
+    shift, scale = rng.normal(size=3) * 10, 0.003
+
+    def move(x):
+        return scale * np.asarray(x, dtype=np.float64) @ rotation.T + shift
+
+    after = free_space_agreement(move(points), move(seen), move(np.zeros(3)))
+    assert (before == after).all()
+    assert single_view(move(seen), move(np.zeros(3)))
+
+
+def _camera_frame_view(category="mug", seed=5):
+    """A clean ray-cast view of a generated shape, shifted so that the camera sits at the origin."""
+    from scarp.data.shapes import make_shape
+    from scarp.data.views import ViewConfig, Viewer
+
+    shape = make_shape(category, seed)
+    view = Viewer(shape.vertices, shape.faces, ViewConfig(range_noise=0, dropout=0, flying=0, stray=0)).view(
+        np.random.default_rng(seed))
+    return view.partial.astype(np.float64) - view.eye, view.eye
+
+
+def test_the_completion_loses_only_points_in_space_the_camera_saw_empty():
+    from scarp import Completer
+
+    points, _ = _camera_frame_view()
+    completer = Completer.from_pretrained("mug")
+    kept = completer.complete(points)
+    every = completer.complete(points, viewpoint=None)
+    assert every.free_space is None and kept.free_space is not None
+    assert 0.3 < kept.free_space <= 1.0
+    assert len(kept.points) == round(kept.free_space * len(every.points))
+    assert len(kept.canonical) == len(kept.points)
+    assert free_space_agreement(kept.points, points, np.zeros(3)).all()
+    # The same cloud in another frame, told where its camera is, loses the same points.
+    shift = np.array([0.3, -2.0, 1.0])
+    moved = completer.complete(points + shift, viewpoint=shift)
+    assert moved.free_space == pytest.approx(kept.free_space, abs=0.02)
+    # Told nothing true about its camera, a cloud outside one camera's view keeps every point.
+    assert completer.complete(points, viewpoint=points.mean(axis=0)).free_space is None
+
+
+def test_pcd_viewpoint_is_read_and_used(tmp_path):
+    from conftest import run_scarp
+    from pypcd4 import PointCloud as Pcd
+
+    from scarp.io import read_points
+
+    points, _ = _camera_frame_view()
+    shift = np.array([1.0, 2.0, -3.0])
+    pcd = Pcd.from_xyz_points((points + shift).astype(np.float32))
+    pcd.metadata.viewpoint = (*shift, 1.0, 0.0, 0.0, 0.0)
+    pcd.save(str(tmp_path / "view.pcd"))
+    assert np.allclose(read_points(tmp_path / "view.pcd").viewpoint, shift)
+    for option, expect_free_space in (("auto", True), ("none", False), ("0,0,0", False)):
+        done = run_scarp("pose", str(tmp_path / "view.pcd"), "--json", "--category", "mug", "--viewpoint", option)
+        assert done.returncode == 0, done.stderr.decode()
+        import json
+
+        assert (json.loads(done.stdout)["free_space"] is not None) == expect_free_space, option
+
+
+@pytest.mark.parametrize("option", ["1,2", "a,b,c", "nan,0,0", "somewhere"])
+def test_a_bad_viewpoint_is_a_usage_error(option, tmp_path):
+    from conftest import REPO, run_scarp
+
+    done = run_scarp("complete", str(REPO / "examples" / "mug_partial.ply"), "-o", str(tmp_path / "x.ply"),
+                     "--viewpoint", option)
+    assert done.returncode == 2
+    assert "--viewpoint" in done.stderr.decode()
+    assert not (tmp_path / "x.ply").exists()
+
+
+def test_categories_narrow_auto_to_the_named_ones(tmp_path):
+    import json
+
+    from conftest import REPO, run_scarp
+
+    example = str(REPO / "examples" / "mug_partial.ply")
+    done = run_scarp("pose", example, "--json", "--categories", "bowl,can")
+    assert done.returncode == 0, done.stderr.decode()
+    assert json.loads(done.stdout)["category"] in ("bowl", "can")
+    for bad in (["--categories", "mug,spoon"], ["--categories", "mug", "--category", "mug"], ["--categories", ","]):
+        done = run_scarp("pose", example, *bad)
+        assert done.returncode == 2 and "--categories" in done.stderr.decode(), bad
