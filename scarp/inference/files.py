@@ -127,7 +127,7 @@ def check_among(category: str, weights: str | None, among: Sequence[str] | None)
         return
     unknown = sorted(set(among) - set(CATEGORIES))
     if unknown or not among:
-        raise ScarpError(f"--categories: unknown {', '.join(unknown) or 'empty list'}; "
+        raise ScarpError(f"--categories: {'unknown ' + ', '.join(unknown) if unknown else 'name at least one'}; "
                          f"choose from {', '.join(CATEGORIES)}")
     if category != "auto" or weights:
         raise ScarpError("--categories narrows --category auto; it takes no --category or --weights")
