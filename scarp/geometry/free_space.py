@@ -67,6 +67,10 @@ def _seen_rays(seen: np.ndarray, viewpoint: np.ndarray):
     return basis, tree, pixels, ranges, spacing
 
 
+def _rms_radius(points: np.ndarray) -> float:
+    return float(np.sqrt(((points - points.mean(axis=0)) ** 2).sum(axis=1).mean()))
+
+
 def _nearest_range(tree, ranges: np.ndarray, pixels: np.ndarray, radius: float, k: int = 16) -> np.ndarray:
     """The least range of the seen rays (at most ``k``) within ``radius`` of each pixel, inf if none."""
     _, index = tree.query(pixels, k=k, distance_upper_bound=radius)
@@ -92,7 +96,7 @@ def single_view(seen: np.ndarray, viewpoint: np.ndarray, *, hidden: float = 0.02
     if rays is None:
         return False
     _, tree, pixels, ranges, spacing = rays
-    gap = margin * np.sqrt(((seen - seen.mean(axis=0)) ** 2).sum(axis=1).mean())
+    gap = margin * _rms_radius(seen)
     nearest = _nearest_range(tree, ranges, pixels, 0.5 * spacing)
     return float(np.mean(ranges > nearest + gap)) <= hidden
 
@@ -124,7 +128,7 @@ def free_space_agreement(points: np.ndarray, seen: np.ndarray, viewpoint: np.nda
     pixels, ranges, ahead = _pixels(points, viewpoint, basis)
     distance, _ = tree.query(pixels[ahead], k=1)
     outside = distance > silhouette * spacing
-    gap = margin * np.sqrt(((seen - seen.mean(axis=0)) ** 2).sum(axis=1).mean())
+    gap = margin * _rms_radius(seen)
     nearest = _nearest_range(tree, seen_ranges, pixels[ahead], ray * spacing)
     in_front = np.isfinite(nearest) & (ranges[ahead] < nearest - gap)
     agree[np.flatnonzero(ahead)] = ~(outside | in_front)
