@@ -24,6 +24,9 @@ CAMERA_ORIGIN = np.zeros(3)
 """The viewpoint of a cloud in its depth camera's own frame."""
 MAX_HALF_ANGLE_DEG = 60.0
 """A single view's points lie within this angle of their mean direction from the camera."""
+HIDDEN, SILHOUETTE, RAY, MARGIN = 0.02, 2.0, 1.5, 0.05
+"""The defaults of :func:`single_view` and :func:`free_space_agreement`, chosen on camera-frame views
+of ``../shared/train_meshes`` (docs/model.md)."""
 
 
 def _projection(seen: np.ndarray, viewpoint: np.ndarray):
@@ -77,7 +80,7 @@ def _nearest_range(tree, ranges: np.ndarray, pixels: np.ndarray, radius: float, 
     return np.append(ranges, np.inf)[index].min(axis=1)
 
 
-def single_view(seen: np.ndarray, viewpoint: np.ndarray, *, hidden: float = 0.02, margin: float = 0.05) -> bool:
+def single_view(seen: np.ndarray, viewpoint: np.ndarray, *, hidden: float = HIDDEN, margin: float = MARGIN) -> bool:
     """Whether ``seen`` looks like one depth camera's view from ``viewpoint``.
 
     All points must lie in front of the camera within 60° of their mean direction, and at most
@@ -92,17 +95,21 @@ def single_view(seen: np.ndarray, viewpoint: np.ndarray, *, hidden: float = 0.02
             hidden, in units of the points' RMS radius.
     """
     seen, viewpoint = np.asarray(seen, dtype=np.float64), np.asarray(viewpoint, dtype=np.float64)
+    return _one_view(seen, viewpoint, hidden=hidden, margin=margin) is not None
+
+
+def _one_view(seen: np.ndarray, viewpoint: np.ndarray, *, hidden: float, margin: float):
+    """:func:`_seen_rays` where ``seen`` passes :func:`single_view`, else None."""
     rays = _seen_rays(seen, viewpoint)
     if rays is None:
-        return False
+        return None
     _, tree, pixels, ranges, spacing = rays
-    gap = margin * _rms_radius(seen)
     nearest = _nearest_range(tree, ranges, pixels, 0.5 * spacing)
-    return float(np.mean(ranges > nearest + gap)) <= hidden
+    return rays if np.mean(ranges > nearest + margin * _rms_radius(seen)) <= hidden else None
 
 
 def free_space_agreement(points: np.ndarray, seen: np.ndarray, viewpoint: np.ndarray, *,
-                         silhouette: float = 2.0, ray: float = 1.5, margin: float = 0.05) -> np.ndarray:
+                         silhouette: float = SILHOUETTE, ray: float = RAY, margin: float = MARGIN) -> np.ndarray:
     """Which points agree with the camera's view: neither beside its silhouette nor in front of it.
 
     Args:
@@ -120,9 +127,30 @@ def free_space_agreement(points: np.ndarray, seen: np.ndarray, viewpoint: np.nda
     """
     points = np.asarray(points, dtype=np.float64)
     seen, viewpoint = np.asarray(seen, dtype=np.float64), np.asarray(viewpoint, dtype=np.float64)
-    agree = np.ones(len(points), dtype=bool)
     rays = _seen_rays(seen, viewpoint)
-    if rays is None or not len(points):
+    if rays is None:
+        return np.ones(len(points), dtype=bool)
+    return _agreement(points, seen, viewpoint, rays, silhouette=silhouette, ray=ray, margin=margin)
+
+
+def view_agreement(points: np.ndarray, seen: np.ndarray, viewpoint: np.ndarray) -> np.ndarray | None:
+    """:func:`free_space_agreement` at its defaults where ``seen`` is :func:`single_view` from
+    ``viewpoint``, else None; the seen rays are built once for both tests.
+
+    Args:
+        points: (M, 3), seen: (N, 3), viewpoint: (3,), as in :func:`free_space_agreement`.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    seen, viewpoint = np.asarray(seen, dtype=np.float64), np.asarray(viewpoint, dtype=np.float64)
+    rays = _one_view(seen, viewpoint, hidden=HIDDEN, margin=MARGIN)
+    if rays is None:
+        return None
+    return _agreement(points, seen, viewpoint, rays, silhouette=SILHOUETTE, ray=RAY, margin=MARGIN)
+
+
+def _agreement(points, seen, viewpoint, rays, *, silhouette: float, ray: float, margin: float) -> np.ndarray:
+    agree = np.ones(len(points), dtype=bool)
+    if not len(points):
         return agree
     basis, tree, _, seen_ranges, spacing = rays
     pixels, ranges, ahead = _pixels(points, viewpoint, basis)

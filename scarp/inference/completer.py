@@ -226,7 +226,7 @@ class Completer:
 
     def _result(self, out: dict, j: int, prepared: "Prepared", viewpoint: np.ndarray | None) -> Completion:
         from scarp.geometry import align_to_observed
-        from scarp.geometry.free_space import free_space_agreement, single_view
+        from scarp.geometry.free_space import view_agreement
 
         # The network ran on the input centred and divided by its extent; so does the refinement.
         points, rotation, translation = out["output"][j], out["rotation"][j], out["translation"][j]
@@ -235,8 +235,8 @@ class Completer:
             points, rotation, translation = points @ fix.T + shift, fix @ rotation, translation @ fix.T + shift
         centre, extent = prepared.centre, prepared.extent
         points, canonical, free_space = points * extent + centre, out["canonical"][j], None
-        if viewpoint is not None and single_view(prepared.seen, viewpoint):
-            agree = free_space_agreement(points, prepared.seen, viewpoint)
+        agree = None if viewpoint is None else view_agreement(points, prepared.seen, viewpoint)
+        if agree is not None:
             if agree.any():
                 points, canonical, free_space = points[agree], canonical[agree], float(agree.mean())
             else:

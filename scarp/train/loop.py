@@ -93,19 +93,17 @@ def cached_network_inputs(folder: str | os.PathLike, split: str, count: int, *, 
     from scarp.io.atomic import atomic_write
 
     whole = Path(folder) / split / f"inputs-{count}.npy"
-    views = None
+    path, views = whole, None
     if draw:
-        path = whole.with_name(f"inputs-{count}-draw{draw}-seed{seed}.npy")
+        drawn = whole.with_name(f"inputs-{count}-draw{draw}-seed{seed}.npy")
+        if drawn.is_file():
+            return np.load(drawn)
         views = load_split(folder, split)["partial"]
         if len(views) > draw:
             index = np.sort(np.random.default_rng(seed).choice(len(views), draw, replace=False))
             if whole.is_file():
                 return np.load(whole)[index]
-            views = views[index]
-        else:
-            path = whole
-    else:
-        path = whole
+            path, views = drawn, views[index]
     if path.is_file():
         return np.load(path)
     views = load_split(folder, split)["partial"] if views is None else views
