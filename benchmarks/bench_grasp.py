@@ -9,7 +9,6 @@ Run on demand, not in CI, on an idle machine:
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 import numpy as np
@@ -18,18 +17,9 @@ import trimesh
 from scarp import Completer
 from scarp.grasp import propose_grasps
 from scarp.io import read_points
+from timing import median_call
 
 EXAMPLES = Path(__file__).parents[1] / "examples"
-
-
-def _median(call, repeat: int) -> float:
-    call()
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        call()
-        times.append(time.perf_counter() - start)
-    return sorted(times)[len(times) // 2]
 
 
 def main() -> None:
@@ -44,10 +34,10 @@ def main() -> None:
     clouds["README mug (true shape)"] = read_points(EXAMPLES / "mug_full.ply").points.astype(np.float64)
     partial = read_points(EXAMPLES / "mug_partial.ply").points
     completer = Completer.from_pretrained("mug")
-    complete = _median(lambda: completer.complete(partial), args.repeat)
+    complete = median_call(lambda: completer.complete(partial), args.repeat)
     print(f"Completer.complete, README example: median {1e3 * complete:.1f} ms")
     for name, cloud in clouds.items():
-        seconds = _median(lambda: propose_grasps(cloud, count=30), args.repeat)
+        seconds = median_call(lambda: propose_grasps(cloud, count=30), args.repeat)
         found = len(propose_grasps(cloud, count=30))
         print(f"propose_grasps, {name} ({len(cloud):,} points, {found} grasps): median {1e3 * seconds:.1f} ms "
               f"({seconds / complete:.2f}x one completion)")

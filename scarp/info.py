@@ -6,7 +6,7 @@ import os
 import platform
 from importlib import metadata
 
-from scarp import __version__
+from scarp._version import __version__
 
 _PACKAGES = ("numpy", "scipy", "plyfile", "pypcd4", "trimesh", "typer", "rich", "torch", "e3nn",
              "safetensors", "open3d")

@@ -162,7 +162,7 @@ def data_scene_pieces_command(
     """Classifier training data from generated scenes: every piece the scene segmentation finds, and
     each object's pieces together, as `scarp complete --scene` feeds them to the classifier. Pass the
     category folders to `scarp train-classifier --data` beside the `scarp data synth` datasets."""
-    from scarp.data.scene import write_scene_pieces
+    from scarp.train.scene_pieces import write_scene_pieces
 
     with counting_progress("scenes") as progress:
         task = progress.add_task("scenes", total=train + val)

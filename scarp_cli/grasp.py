@@ -46,10 +46,18 @@ def grasp_command(
     scarp render scan.ply --grasps scan.grasps.json -o grasps.png
     scarp grasp table.ply --scene --complete grasps for every object on the table
     """
-    from scarp.grasp.files import grasp_file
+    options = dict(input=input, out=out, category=category, weights=weights, count=count, metres_per_unit=units,
+                   format=format, overwrite=overwrite)
+    if scene:
+        if not complete:
+            raise ScarpError("--scene proposes grasps on each object's completion; add --complete")
+        from scarp.scene.files import grasp_scene_file
 
-    record = grasp_file(input=input, out=out, complete=complete, category=category, weights=weights, count=count,
-                        metres_per_unit=units, up=_vector(up), format=format, overwrite=overwrite, scene=scene)
+        record = grasp_scene_file(**options)
+    else:
+        from scarp.grasp.files import grasp_file
+
+        record = grasp_file(complete=complete, up=_vector(up), **options)
     where = "stdout" if record["out"] == "-" else record["out"]
     if scene:
         dropped = sum(o["dropped"] for o in record["objects"])

@@ -201,7 +201,7 @@ def models_command(json_out: JsonOpt = False) -> None:
     """List the installed models with their evaluation figures."""
     from pathlib import Path
 
-    from scarp.inference.classify import SCENE_CLASSIFIER
+    from scarp.inference.weights import SCENE_CLASSIFIER
     from scarp.inference.weights import installed_models, weights_folder
 
     every = installed_models(kind=None)

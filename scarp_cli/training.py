@@ -26,6 +26,7 @@ def train_command(
     data: Annotated[str, typer.Option("--data", help="Dataset folder made by `scarp data synth`.")],
     out: Annotated[str, typer.Option("--out", help="Run folder: config, log.jsonl, checkpoint, model.")],
     max_minutes: Annotated[float, typer.Option("--max-minutes", help="Wall-clock budget of this invocation.")] = 60.0,
+    cpu_minutes: Annotated[float, typer.Option("--cpu-minutes", help="CPU-time budget of this invocation, every thread counted: core-minutes, the same for runs that share a machine (0: no limit).")] = 0.0,
     max_steps: Annotated[int, typer.Option("--max-steps", help="Stop after this many steps in all (0: no limit).")] = 0,
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its checkpoint.")] = False,
     device: Annotated[str, typer.Option("--device", help="cpu or cuda.")] = "cpu",
@@ -50,8 +51,8 @@ def train_command(
     from scarp.train.loop import TrainOptions, train
 
     config = ScarpConfig(rotation_head=rotation_head, features=features)
-    options = TrainOptions(batch=batch, lr=lr, max_minutes=max_minutes, max_steps=max_steps, seed=seed,
-                           device=device, posed_weight=posed_weight, target=target, keep_best=keep_best,
+    options = TrainOptions(batch=batch, lr=lr, max_minutes=max_minutes, cpu_minutes=cpu_minutes, max_steps=max_steps,
+                           seed=seed, device=device, posed_weight=posed_weight, target=target, keep_best=keep_best,
                            val_every=val_every)
     columns = (TextColumn("step {task.completed}"), BarColumn(), TimeElapsedColumn(), TextColumn("{task.description}"))
     with Progress(*columns, console=stderr_console()) as progress:
@@ -171,8 +172,8 @@ def eval_classifier_command(
     json_out: JsonOpt = False,
 ) -> None:
     """Score the category classifier: accuracy and confusion matrix (rows: true, columns: predicted)."""
-    from scarp.inference.classify import CLASSIFIER, AutoCompleter, Classifier
-    from scarp.inference.weights import installed_models, weights_folder
+    from scarp.inference.classify import AutoCompleter, Classifier
+    from scarp.inference.weights import CLASSIFIER, installed_models, weights_folder
     from scarp.train.classify import confusion_matrix
 
     classifier = Classifier.load(model or weights_folder() / f"{CLASSIFIER}.json")

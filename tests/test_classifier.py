@@ -200,7 +200,7 @@ def test_scene_mode_takes_the_scene_classifier_where_installed(weights, tmp_path
     import shutil
 
     from scarp.errors import ScarpError
-    from scarp.inference.files import completers
+    from scarp.inference.batch import completers
     from scarp.scene.files import scene_models
     from scarp.train.export import export_weights
 

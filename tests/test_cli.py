@@ -45,10 +45,19 @@ def test_emd_json(pair):
     assert result["exact"] and result["emd"] == pytest.approx(earth_movers_distance(x, y).value, rel=1e-8)
 
 
-def test_emd_approx_reports_bounds(pair):
-    a, b, _, _ = pair
+def test_emd_approx_reports_bounds_that_bracket_the_exact_emd(pair):
+    import re
+
+    from scarp.metrics import earth_movers_distance
+
+    a, b, x, y = pair
     done = run_scarp("emd", str(a), str(b), "--approx")
-    assert done.returncode == 0 and "lies in [" in done.stderr.decode()
+    found = re.search(r"lies in \[([^,]+), ([^\]]+)\]", done.stderr.decode())
+    assert done.returncode == 0 and found
+    lower, upper = float(found.group(1)), float(found.group(2))
+    exact = earth_movers_distance(x, y).value
+    # Printed to six significant digits.
+    assert 0 < lower <= exact * (1 + 1e-5) and exact <= upper * (1 + 1e-5)
 
 
 def test_metrics_json_keys(pair):

@@ -22,6 +22,20 @@ def test_conversion_factors(pair):
     assert chamfer_as(x, y, "pdal") == pytest.approx(len(x) * l2, rel=1e-12)
 
 
+def test_each_convention_against_its_definition_on_clouds_of_different_sizes(rng):
+    # Unequal sizes tell a sum over each cloud from N times a mean, and a mean of both
+    # directions from a mean over all pairs.
+    x, y = rng.normal(size=(300, 3)), rng.normal(size=(520, 3)) * 1.3 + 0.1
+    d = np.linalg.norm(x[:, None] - y[None], axis=-1)
+    xy, yx = d.min(axis=1), d.min(axis=0)
+    assert chamfer_as(x, y, "pytorch3d") == pytest.approx((xy ** 2).mean() + (yx ** 2).mean(), rel=1e-12)
+    assert chamfer_as(x, y, "kaolin") == pytest.approx((xy ** 2).mean() + (yx ** 2).mean(), rel=1e-12)
+    assert chamfer_as(x, y, "point-cloud-utils") == pytest.approx(xy.mean() + yx.mean(), rel=1e-12)
+    assert chamfer_as(x, y, "open3d") == pytest.approx((xy.mean() + yx.mean()) / 2, rel=1e-12)
+    assert chamfer_as(x, y, "pdal") == pytest.approx((xy ** 2).sum() + (yx ** 2).sum(), rel=1e-12)
+    assert chamfer_as(x, y, "pdal") != pytest.approx(len(x) * chamfer_distance(x, y), rel=1e-3)
+
+
 def test_pdal_sum_grows_with_n_while_cd_l2_does_not(pair):
     x, y = pair
     x2, y2 = np.vstack([x, x]), np.vstack([y, y])

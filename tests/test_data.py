@@ -152,11 +152,26 @@ def test_same_seed_same_bytes_whatever_the_workers(tmp_path):
     assert _digest(tmp_path / "a") != _digest(tmp_path / "c")
 
 
-def test_halfspace_method(tmp_path):
-    synthesize(recipe=Recipe(category="can", n=4, view=ViewConfig(method="halfspace")), out=tmp_path / "h")
+def test_halfspace_method_cuts_the_surface_by_a_plane_through_the_centre(tmp_path):
+    from scipy.optimize import linprog
+    from scipy.spatial import cKDTree
+
+    synthesize(recipe=Recipe(category="can", n=4, view=ViewConfig(method="halfspace", stray=0.0)), out=tmp_path / "h")
     data = load_split(tmp_path / "h", "train") if (tmp_path / "h" / "train" / "shard-00000.npz").exists() \
         else load_split(tmp_path / "h", "test")
     assert data["partial"].shape[1:] == (1024, 3)
+    for k in range(len(data["partial"])):
+        rotation, translation, scale = data["rotation"][k], data["translation"][k], float(data["scale"][k])
+        canonical = (data["partial"][k].astype(np.float64) - translation) @ rotation / scale
+        full = data["full"][k].astype(np.float64)
+        # On the surface: as near the full samples as they are to one another.
+        spacing = np.median(cKDTree(full).query(full, k=2)[0][:, 1])
+        assert np.median(cKDTree(full).query(canonical)[0]) < 2 * spacing
+        # All on one side of a plane through the origin: n with q . n >= 1 for every point exists.
+        found = linprog(np.zeros(3), A_ub=-canonical, b_ub=-np.ones(len(canonical)), bounds=[(None, None)] * 3)
+        assert found.status == 0
+        # And that side holds about half of the surface, not a cap.
+        assert 0.3 < np.mean(full @ found.x > 0) < 0.7
 
 
 def test_from_meshes_normalises(tmp_path):

@@ -43,8 +43,30 @@ def test_ctrl_c_in_the_middle_of_a_batch(tmp_path):
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr.decode()
+    assert "Traceback" not in stderr.decode()
     written = sorted(out.rglob("*"))
     assert not [p for p in written if p.name.endswith(".tmp")]
     assert 40 <= len(written) < 400
     for path in written:
         assert len(read_points(path).points) > 0
+
+
+def test_a_folder_completed_in_processes_ends_quietly(tmp_path):
+    # Two batches of 32 go to two worker processes, which must end without a word once done.
+    scans = tmp_path / "scans"
+    scans.mkdir()
+    for k in range(40):
+        shutil.copy(REPO / "examples" / "mug_partial.ply", scans / f"scan_{k:03d}.ply")
+    done = subprocess.run([sys.executable, "-m", "scarp_cli.main", "complete", str(scans), "-o", str(tmp_path / "out"),
+                           "--category", "mug", "--jobs", "2"], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.strip().splitlines()[-1] == "scarp: 40 completed, 0 skipped, 0 failed"
+    assert "Traceback" not in done.stderr and len(list((tmp_path / "out").glob("*.ply"))) == 40
+
+
+def test_a_worker_told_to_stop_between_batches_exits_without_a_traceback():
+    # The pool ends its workers with SIGTERM; one waiting for work exits at once, silently.
+    code = ("import os, signal, time\nfrom scarp.inference import files\nsignal.signal(signal.SIGTERM, files._interrupt)\n"
+            "os.kill(os.getpid(), signal.SIGTERM)\ntime.sleep(5)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 130 and done.stderr == ""

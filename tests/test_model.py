@@ -198,6 +198,12 @@ def test_training_smoke_and_resume(tmp_path):
     steps = [r["step"] for r in rows if "total" in r]
     assert steps == [1, 2, 3, 4, 5] and all(np.isfinite(r["total"]) for r in rows if "total" in r)
     assert (tmp_path / "run" / "model.safetensors").is_file()
+    # A CPU-time budget ends a run before its steps do, and each logged row says what it spent.
+    budget = dataclasses.replace(options, max_steps=10_000, cpu_minutes=0.01)
+    short = train(data=data, out=tmp_path / "short", options=budget, config=SMALL)
+    rows = [json.loads(line) for line in (tmp_path / "short" / "log.jsonl").read_text().splitlines()]
+    spent = [r["cpu_minutes"] for r in rows if "total" in r]
+    assert 0 < short["step"] < 10_000 and spent == sorted(spent) and spent[-1] < 0.01
 
     from scarp.train.evaluate import evaluate
 
@@ -229,10 +235,15 @@ def test_training_smoke_and_resume(tmp_path):
         out = tmp_path / f"tuned_{source.name}"
         train(data=data, out=out, options=still, init=str(source), config=ScarpConfig())
         start, tuned = load_file(str(weights_of[source.name])), load_file(str(out / "model.safetensors"))
-        # A step moves the normalisation statistics, but at this rate no weight.
-        learned = [k for k in start if "running_" not in k and "num_batches" not in k]
-        assert learned and all(torch.allclose(start[k].float(), tuned[k], atol=1e-6) for k in learned)
+        # A step moves the normalisation statistics, but at this rate no weight; e3nn's
+        # Clebsch-Gordan buffers are the network's own, not the float16 file's rounding of them.
         saved = json.loads((out / "config.json").read_text())
+        network = Scarp(ScarpConfig.from_dict(saved["model"]))
+        learned = [k for k, _ in network.named_parameters()]
+        assert learned and all(torch.allclose(start[k].float(), tuned[k], atol=1e-6) for k in learned)
+        fresh = network.state_dict()
+        coefficients = [k for k in fresh if "_w3j_" in k]
+        assert coefficients and all(torch.equal(tuned[k], fresh[k]) for k in coefficients)
         assert saved["init"]["sha256"] == sha256_of(weights_of[source.name])
     # The export stored float16, which loads as the float32 weights rounded.
     run_weights = load_file(str(weights_of["run"]))
@@ -330,10 +341,13 @@ def test_auto_encoding_ablation_learns_the_canonical_view(tmp_path):
     split = _Split(data, "train", SMALL.input_points, "cpu", target="partial")
     assert split.full.shape == split.full_observed.shape == records["partial"].shape
 
-    options = TrainOptions(batch=4, max_steps=2, val_samples=4, target="partial")
+    options = TrainOptions(batch=4, max_steps=1, val_samples=4, target="partial")
     train(data=data, out=tmp_path / "no_sc", options=options, config=SMALL)
-    summary = evaluate(model=tmp_path / "no_sc", data=data, split="train", limit=4, batch=4)
-    assert np.isfinite(summary["scarp"]["canonical_cd_x1e3"])
+    before = evaluate(model=tmp_path / "no_sc", data=data, split="train", limit=4, batch=4)
+    train(data=data, out=tmp_path / "no_sc", options=dataclasses.replace(options, max_steps=50), resume=True)
+    after = evaluate(model=tmp_path / "no_sc", data=data, split="train", limit=4, batch=4)
+    # Its canonical CD is against the canonical view, which 50 steps on four clouds learn well.
+    assert after["scarp"]["canonical_cd_x1e3"] < 0.5 * before["scarp"]["canonical_cd_x1e3"]
     with pytest.raises(ScarpError, match="ablation of SCARP"):
         train(data=data, out=tmp_path / "naive", kind="naive", options=options, config=SMALL)
     with pytest.raises(ScarpError, match="--target must be"):

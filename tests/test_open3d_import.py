@@ -75,8 +75,8 @@ def test_the_cli_says_one_line_and_exits_2(fake, tmp_path):
     result = CliRunner().invoke(app, ["data", "synth", "--category", "mug", "--n", "4", "--out", str(tmp_path / "x"),
                                       "--workers", "1"])
     assert result.exit_code == 2
-    lines = [line for line in result.output.splitlines() if line.startswith("scarp:")]
-    assert len(lines) == 1 and "libusb" in lines[0] and "Traceback" not in result.output
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("scarp: ") and "libusb" in lines[0]
 
 
 def test_every_open3d_import_goes_through_the_loader():

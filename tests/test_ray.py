@@ -96,7 +96,7 @@ def test_without_ray_the_message_says_how_to_install(monkeypatch):
     import builtins
 
     from scarp.errors import ScarpError
-    from scarp.inference.ray_batch import import_ray
+    from scarp.cluster import import_ray
 
     real_import = builtins.__import__
 

@@ -260,17 +260,25 @@ def test_grasps_under_the_table_are_found():
 
 
 def test_scene_grasps_clear_the_table_and_the_other_objects(named):
-    from scarp.grasp.checks import gripper_gap, to_gripper
-    from scarp.scene.grasp import below_table, scene_grasps
+    from scarp.scene.grasp import scene_grasps
 
     scene, result = named
     per_object = scene_grasps(scene.points, result, count=30)
     assert sum(len(o["grasps"]) for o in per_object) > 0
+    owner = np.full(len(scene.points), -1)
+    for k, found in enumerate(result.objects):
+        owner[found.indices] = k
+    # Checked by a naive reference, not by the filters that dropped the others: a 5 x 5 x 5 grid in
+    # each finger and the palm lies above the table, and no other point lies in any of those boxes.
+    grid = np.stack(np.meshgrid(*[np.linspace(0, 1, 5)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
     for o in per_object:
         grasps = o["grasps"]
-        if not len(grasps):
-            continue
-        assert not below_table(grasps.rotation, grasps.translation, grasps.opening, result.plane).any()
-        others = np.vstack([p.completion.points for j, p in enumerate(result.objects) if j != o["id"]])
-        local = to_gripper(others, grasps.rotation, grasps.translation)
-        assert (gripper_gap(local, grasps.opening, PANDA) > 0).all()
+        others = np.vstack([scene.points[owner != o["id"]]]
+                           + [p.completion.points for j, p in enumerate(result.objects) if j != o["id"]])
+        for rotation, translation, opening in zip(grasps.rotation, grasps.translation, grasps.opening):
+            for part in ("left", "right", "palm"):
+                low, high = PANDA.boxes(opening)[part]
+                inside = low + grid * (high - low)
+                assert ((inside @ rotation.T + translation) @ result.plane[:3] + result.plane[3] >= -1e-9).all()
+                local = (others - translation) @ rotation
+                assert not np.all((local >= low) & (local <= high), axis=1).any()

@@ -3,7 +3,7 @@
     python docs/figures/ablation_table.py [runs]
 
 Reads runs/ablation/<name>/log.jsonl (steps) and runs/eval/ablation/<name>.json (`scarp eval
---refine` on the first 150 mug test records); the last row is the shipped mug model's run, runs/mug.
+--refine` on the first 150 mug test records).
 """
 
 from __future__ import annotations
@@ -15,8 +15,7 @@ from pathlib import Path
 # (evaluation, label, run folder under runs/)
 ROWS = (("full", "SCARP, same budget", "ablation/full"), ("no_sc", "w/o SC (auto-encodes the view)", "ablation/no_sc"),
         ("no_tfn", "w/o F_X (no TFN feature)", "ablation/no_tfn"),
-        ("no_pointnet", "w/o p (no PointNet++ feature)", "ablation/no_pointnet"),
-        ("shipped", "SCARP as shipped (runs/mug, longer training)", "mug"))
+        ("no_pointnet", "w/o p (no PointNet++ feature)", "ablation/no_pointnet"))
 
 
 def _steps(log: Path) -> int | None:

@@ -14,5 +14,3 @@ run() {  # name, then the flags of `scarp train`
 }
 run full & run no_sc --target partial & wait
 run no_tfn --features shape & run no_pointnet --features pose & wait
-# The shipped mug model (runs/mug, trained longer), scored the same way for the last row.
-scarp eval --model runs/mug --data data/mug --limit 150 --refine --json > runs/eval/ablation/shipped.json

@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # Fine-tune shipped SCARP weights at a lower learning rate (all earlier steps ran at 1e-3), keeping the
 # weights of the best validation, then score SCARP alone on the generated test split and the real views,
-# as docs/scripts/eval_nine.sh does (the (c) runs of that script are gone: docs/scripts/tables_from_cards.py
-# keeps the cards' (c)).
+# as docs/scripts/eval_nine.sh does.
 # Usage: [LR=1e-4] [RESUME=1] docs/scripts/finetune_nine.sh MINUTES CATEGORY...; writes runs/<c> and
 # runs/eval/new/*.json. RESUME=1 continues runs/<c> for MINUTES more instead of starting it.
 set -euo pipefail

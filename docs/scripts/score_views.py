@@ -18,7 +18,7 @@ import numpy as np
 
 
 def main() -> None:
-    from scarp.inference.files import completers
+    from scarp.inference.batch import completers
     from scarp.io import read_points
     from scarp.metrics import chamfer_distance
 

@@ -18,7 +18,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from scarp import __version__
+from scarp._version import __version__
 from scarp.data.records import SPLITS, write_shard
 from scarp.data.shapes import area_centroid, category, make_shape
 from scarp.data.views import ViewConfig, Viewer
@@ -146,7 +146,7 @@ def _prepare(out: str | os.PathLike, overwrite: bool) -> Path:
 def _run(tasks: list[tuple], work: Callable, workers: int, progress: Callable[[int], None] | None,
          ray: str | None = None) -> None:
     if ray:
-        from scarp.inference.ray_batch import start_ray
+        from scarp.cluster import start_ray
 
         cluster = start_ray(ray)
         remote = cluster.remote(work)

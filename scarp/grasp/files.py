@@ -13,14 +13,11 @@ from scarp.errors import ScarpError
 def grasp_file(*, input: str, out: str | None = None, complete: bool = False, category: str = "auto",
                weights: str | None = None, count: int = 30, metres_per_unit: float = 1.0,
                up: tuple[float, float, float] | None = None, format: str | None = None,
-               overwrite: bool = False, seed: int = 0, scene: bool = False) -> dict:
+               overwrite: bool = False, seed: int = 0) -> dict:
     """Propose grasps on a scan (or, with ``complete``, on its completion followed by the observed
     points, as ``scarp complete`` writes it and the grasp-error protocol scores it) and write them to
-    ``out`` (default ``<input>.grasps.json``; ``-`` is stdout).
-
-    With ``scene`` (and ``complete``) the scan is a tabletop scene: grasps are proposed on each
-    object's completion and kept where they clear the table and the other objects
-    (:mod:`scarp.scene.grasp`); each grasp then has an ``object`` id, and ``objects`` lists them.
+    ``out`` (default ``<input>.grasps.json``; ``-`` is stdout). A tabletop scene's grasps are
+    :func:`scarp.scene.files.grasp_scene_file`'s.
 
     Poses and openings are written in the input's units and frame; ``metres_per_unit`` says how
     long a unit is (0.001 for millimetres), since the gripper is metric.
@@ -30,9 +27,26 @@ def grasp_file(*, input: str, out: str | None = None, complete: bool = False, ca
         (each ``matrix``, ``opening``, ``width``, ``score``, ``contacts``), plus ``out``.
     """
     from scarp.grasp.proposer import propose_grasps
-    from scarp.inference.files import Item, best_completions, completers, default_output
-    from scarp.io import read_points
-    from scarp.io.atomic import atomic_write
+    from scarp.inference.batch import best_completions, completers
+
+    out = grasps_output(input, out, format=format, overwrite=overwrite, metres_per_unit=metres_per_unit)
+    cloud = read_scan(input, format)
+    record: dict = dict(file=input, metres_per_unit=metres_per_unit, completed=complete, category=None)
+    if complete:
+        completion = best_completions(completers(category=category, weights=weights), [cloud])[0]
+        cloud = completion.with_observed
+        record["category"] = completion.category
+    record["grasps"] = grasps_in_units(propose_grasps(cloud * metres_per_unit, count=count, up=up, seed=seed),
+                                       metres_per_unit)
+    return write_grasps(out, record)
+
+
+def grasps_output(input: str, out: str | None, *, format: str | None, overwrite: bool,
+                  metres_per_unit: float) -> str:
+    """Where the grasps of ``input`` go (``out``, or ``<input>.grasps.json``, or ``-`` for stdin),
+    checked before any work: a positive unit, and no file replaced without ``overwrite``."""
+    from scarp.inference.batch import Item
+    from scarp.inference.files import default_output
 
     if not metres_per_unit > 0:
         raise ScarpError(f"--units must be a positive length in metres, not {metres_per_unit}")
@@ -41,20 +55,20 @@ def grasp_file(*, input: str, out: str | None = None, complete: bool = False, ca
         out = "-" if input == "-" else str(Path(default_output(item, "grasps", format)).with_suffix(".json"))
     if out != "-" and Path(out).exists() and not overwrite:
         raise ScarpError(f"{out} exists; pass --overwrite to replace it")
-    if scene and not complete:
-        raise ScarpError("--scene proposes grasps on each object's completion; add --complete")
-    cloud = read_points(input, format=format if input == "-" else None).points.astype(np.float64)
-    record: dict = dict(file=input, metres_per_unit=metres_per_unit, completed=complete, category=None)
-    if scene:
-        record.update(_scene_grasps(cloud, category=category, weights=weights, count=count,
-                                    metres_per_unit=metres_per_unit, seed=seed))
-    elif complete:
-        completion = best_completions(completers(category=category, weights=weights), [cloud])[0]
-        cloud = completion.with_observed
-        record["category"] = completion.category
-    if not scene:
-        record["grasps"] = _in_units(propose_grasps(cloud * metres_per_unit, count=count, up=up, seed=seed),
-                                     metres_per_unit)
+    return out
+
+
+def read_scan(input: str, format: str | None) -> np.ndarray:
+    """(N, 3) float64 points of a file, or of stdin (``-``) in ``format``."""
+    from scarp.io import read_points
+
+    return read_points(input, format=format if input == "-" else None).points.astype(np.float64)
+
+
+def write_grasps(out: str, record: dict) -> dict:
+    """Write ``record`` as JSON to ``out`` (``-``: stdout), atomically; returns it with ``out``."""
+    from scarp.io.atomic import atomic_write
+
     text = json.dumps(record, indent=2) + "\n"
     if out == "-":
         print(text, end="")
@@ -63,7 +77,7 @@ def grasp_file(*, input: str, out: str | None = None, complete: bool = False, ca
     return dict(record, out=out)
 
 
-def _in_units(grasps, metres_per_unit: float) -> list[dict]:
+def grasps_in_units(grasps, metres_per_unit: float) -> list[dict]:
     """The records of :class:`~scarp.grasp.proposer.Grasps` (metres) in the input's units."""
     records = grasps.to_records()
     for grasp in records:
@@ -74,22 +88,6 @@ def _in_units(grasps, metres_per_unit: float) -> list[dict]:
         grasp["width"] /= metres_per_unit
         grasp["contacts"] = (np.array(grasp["contacts"]) / metres_per_unit).tolist()
     return records
-
-
-def _scene_grasps(cloud: np.ndarray, *, category: str, weights: str | None, count: int, metres_per_unit: float,
-                  seed: int) -> dict:
-    from scarp.scene.complete import complete_scene
-    from scarp.scene.files import scene_models
-    from scarp.scene.grasp import scene_grasps
-
-    result = complete_scene(cloud, scene_models(category=category, weights=weights))
-    per_object = scene_grasps(cloud, result, metres_per_unit=metres_per_unit, count=count, seed=seed)
-    grasps = [dict(g, object=o["id"]) for o in per_object for g in _in_units(o["grasps"], metres_per_unit)]
-    grasps.sort(key=lambda g: -g["score"])
-    objects = [dict(id=o["id"], category=o["category"], grasps=len(o["grasps"]), dropped=o["dropped"])
-               for o in per_object]
-    plane = None if result.plane is None else result.plane.tolist()
-    return dict(scene=True, plane=plane, objects=objects, grasps=grasps)
 
 
 def read_grasps(path: str) -> tuple[list[np.ndarray], float]:

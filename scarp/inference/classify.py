@@ -20,15 +20,6 @@ import numpy as np
 from scarp.errors import ScarpError, one_line
 from scarp.geometry.free_space import CAMERA_ORIGIN
 
-CLASSIFIER = "classifier"
-"""Stem of the classifier's card and weights in the weights folder."""
-
-SCENE_CLASSIFIER = "classifier_scene"
-"""Stem of the classifier that ``--scene`` uses where it is installed: trained on the pieces that the
-scene segmentation cuts as well as on whole views (docs/scenes.md)."""
-
-CLASSIFIERS = (CLASSIFIER, SCENE_CLASSIFIER)
-
 
 class Classifier:
     """A category classifier ready for inference.
@@ -141,6 +132,12 @@ class AutoCompleter:
 
     def complete(self, points: np.ndarray | Sequence[np.ndarray], *, viewpoint=CAMERA_ORIGIN):
         """As :meth:`Completer.complete`; each completion's ``probability`` is its category's."""
+        from scarp.inference.completer import one_blas_thread
+
+        with one_blas_thread():
+            return self._complete(points, viewpoint)
+
+    def _complete(self, points, viewpoint):
         from dataclasses import replace
 
         from scarp.inference.completer import prepare_inputs, viewpoints_of

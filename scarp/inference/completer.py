@@ -28,6 +28,7 @@ writes.
 
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +42,22 @@ from scarp.geometry.free_space import CAMERA_ORIGIN
 MIN_POINTS = 64
 TRAINING_VIEW_POINTS = 1024
 """Points of a training view, for models whose card does not say."""
+
+
+@functools.cache
+def _thread_pools():
+    # Created once, after the libraries whose BLAS it limits have loaded.
+    import scipy.spatial  # noqa: F401
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
+
+
+def one_blas_thread():
+    """A context in which numpy's and scipy's BLAS run one thread each: the cleaning's and the
+    refinement's products are small, and idle BLAS threads spin on the cores that the network
+    needs (the README's example completes in about half the time)."""
+    return _thread_pools().limit(limits=1, user_api="blas")
 
 
 def training_view_points(card: dict) -> int:
@@ -139,8 +156,7 @@ class Completer:
     def from_pretrained(cls, category: str, *, folder: str | os.PathLike | None = None,
                         refine: bool = True, clean: bool = True) -> "Completer":
         """The installed model of a category (``weights/<category>.safetensors``); options as in the class."""
-        from scarp.inference.classify import CLASSIFIERS
-        from scarp.inference.weights import weights_folder
+        from scarp.inference.weights import CLASSIFIERS, weights_folder
 
         folder = Path(folder) if folder else weights_folder()
         card = folder / f"{category}.json"
@@ -170,7 +186,7 @@ class Completer:
         card's weights instead of building one: building takes 0.7-1.7 s here, loading the
         weights a few milliseconds.
         """
-        from scarp.inference.weights import read_weights
+        from scarp.inference.weights import fit_state, read_pose_constants, read_weights
         from scarp.model import ScarpConfig, build_model
 
         if card.get("kind") != "scarp":
@@ -180,11 +196,12 @@ class Completer:
         try:
             state = read_weights(card["path"])
             if network is None or network.config != config:
-                model = build_model("scarp", config)
-                model.load_state_dict(state)
+                model = build_model("scarp", config, read_pose_constants(Path(card["path"]).parent, config))
+                model.load_state_dict(fit_state(model, state))
                 return cls(model, card["category"], card, refine=refine, clean=clean)
         except (RuntimeError, OSError) as error:
             raise ScarpError(f"{misfit} ({one_line(error)})") from None
+        state = fit_state(network, state)
         expected = network.state_dict()
         if state.keys() != expected.keys() or any(state[k].shape != v.shape for k, v in expected.items()):
             raise ScarpError(f"{misfit} (its tensors differ from those of the network built for it)")
@@ -203,9 +220,10 @@ class Completer:
         """
         single = isinstance(points, np.ndarray) and points.ndim == 2
         clouds = [points] if single else list(points)
-        prepared = prepare_inputs(clouds, size=self.model.config.input_points, view_points=self.view_points,
-                                  clean=self.clean)
-        results = self.complete_prepared(prepared, viewpoints=viewpoints_of(viewpoint, len(clouds)))
+        with one_blas_thread():
+            prepared = prepare_inputs(clouds, size=self.model.config.input_points, view_points=self.view_points,
+                                      clean=self.clean)
+            results = self.complete_prepared(prepared, viewpoints=viewpoints_of(viewpoint, len(clouds)))
         return results[0] if single else results
 
     def complete_prepared(self, prepared: Sequence["Prepared"],

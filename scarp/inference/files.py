@@ -10,29 +10,17 @@ reported and skipped; the caller gets the list of failures.
 
 from __future__ import annotations
 
-import json
-from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+import os
 from pathlib import Path
 from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
 from scarp.errors import ScarpError
-from scarp.inference.completer import Completer, Completion
+from scarp.inference.batch import (Item, Summary, best_completions, complete_batch, completers, load_batch,
+                                   pose_record, read_item, viewpoint_of)
 
 BATCH = 32
-
-
-@dataclass(frozen=True)
-class Item:
-    """One input: its path (or ``-``), its path relative to the folder it was found in, and that
-    folder (None for a file given by name)."""
-
-    source: str
-    relative: Path
-    folder: str | None = None
-
 
 MESH_SUFFIXES = (".obj", ".stl", ".off", ".glb")
 
@@ -56,18 +44,6 @@ def default_output(item: Item, tag: str, format: str | None) -> str:
     return str(Path(item.folder.rstrip("/\\") + f".{tag}") / item.relative.with_suffix(suffix))
 
 
-@dataclass
-class Summary:
-    """What a batch did: counts, the outputs written, the failures, each ``(file, message)``, and
-    notes for the user about items that succeeded."""
-
-    done: int = 0
-    skipped: int = 0
-    failures: list[tuple[str, str]] = field(default_factory=list)
-    written: list[str] = field(default_factory=list)
-    notes: list[str] = field(default_factory=list)
-
-
 def expand_inputs(inputs: Sequence[str], *, glob: str = "*") -> list[Item]:
     """Files as given, folders searched recursively for readable files matching ``glob``, and ``-``."""
     from scarp.io import FORMATS
@@ -89,36 +65,6 @@ def expand_inputs(inputs: Sequence[str], *, glob: str = "*") -> list[Item]:
     return items
 
 
-def completers(*, category: str, weights: str | None, refine: bool = True, clean: bool = True,
-               among: Sequence[str] | None = None, classifier: str = "classifier") -> list[Completer]:
-    """The models to run: ``weights`` if given; for ``auto`` the installed classifier in front of
-    the installed models (:class:`~scarp.inference.classify.AutoCompleter`), or without a classifier
-    every installed model, only those of the categories ``among`` when given; else the category's.
-    ``classifier`` names the classifier's card (its stem) where several are installed; without it
-    the default one runs. ``refine`` and ``clean`` as in :class:`Completer`."""
-    from scarp.inference.classify import CLASSIFIER
-    from scarp.inference.weights import installed_models
-
-    options = dict(refine=refine, clean=clean)
-    if weights:
-        return [Completer.load(weights, **options)]
-    if category == "auto":
-        every = installed_models(kind=None)
-        cards = [card for card in every if card.get("kind") == "scarp" and (among is None or card["category"] in among)]
-        classifiers = {Path(card["path"]).stem: card for card in every if card.get("kind") == "classifier"}
-        chosen = classifiers.get(classifier) or classifiers.get(CLASSIFIER)
-        if not cards:
-            raise ScarpError("--category auto: no models are installed (see `scarp models`)"
-                             + (f" among {', '.join(among)}" if among else ""))
-        if chosen and len(cards) > 1:
-            from scarp.inference.classify import AutoCompleter, Classifier
-
-            return [AutoCompleter(Classifier.from_card(chosen), {card["category"]: card for card in cards},
-                                  **options)]
-        return [Completer.from_card(card, **options) for card in cards]
-    return [Completer.from_pretrained(category, **options)]
-
-
 def check_among(category: str, weights: str | None, among: Sequence[str] | None) -> None:
     """``--categories``: known names, and only with ``--category auto`` and no ``--weights``."""
     from scarp.data.shapes import CATEGORIES
@@ -131,29 +77,6 @@ def check_among(category: str, weights: str | None, among: Sequence[str] | None)
                          f"choose from {', '.join(CATEGORIES)}")
     if category != "auto" or weights:
         raise ScarpError("--categories narrows --category auto; it takes no --category or --weights")
-
-
-def best_completions(models: Sequence[Completer], clouds: Sequence[np.ndarray],
-                     viewpoints: Sequence[np.ndarray | None] | None = None) -> list[Completion]:
-    """Each cloud's completion by the model whose completion explains the observed points best;
-    ``viewpoints`` (one (3,) or None per cloud; None: none at all) as in :meth:`Completer.complete`."""
-    runs = [model.complete(list(clouds), viewpoint=viewpoints) for model in models]
-    return [max((run[k] for run in runs), key=lambda c: c.score) for k in range(len(clouds))]
-
-
-def pose_record(item: str, completion: Completion) -> dict:
-    """The pose fields of ``scarp pose --json`` and of the ``--pose-json`` sidecar."""
-    from scipy.spatial.transform import Rotation
-
-    from scarp.geometry import pose_matrix
-
-    x, y, z, w = Rotation.from_matrix(completion.rotation).as_quat()
-    return dict(file=item, rotation=completion.rotation.tolist(), quaternion=[w, x, y, z],
-                translation=completion.translation.tolist(), scale=completion.scale,
-                matrix=pose_matrix(completion.rotation, completion.translation, completion.scale).tolist(),
-                category=completion.category, probability=completion.probability, score=completion.score,
-                free_space=completion.free_space, observed_points=int(completion.kept.sum()),
-                input_points=len(completion.kept))
 
 
 def parse_viewpoint(text: str) -> str | tuple[float, float, float]:
@@ -169,57 +92,9 @@ def parse_viewpoint(text: str) -> str | tuple[float, float, float]:
     return values
 
 
-def viewpoint_of(option: str | tuple, cloud) -> np.ndarray | None:
-    """The camera position to check a completion of ``cloud`` (a :class:`~scarp.io.PointCloud`)
-    against: ``auto`` takes the file's own (a PCD's ``VIEWPOINT``) or else the origin of its frame,
-    where a depth camera puts itself; ``none`` gives None; ``(x, y, z)`` that point."""
-    from scarp.geometry.free_space import CAMERA_ORIGIN
-
-    if option == "none":
-        return None
-    if option == "auto":
-        return CAMERA_ORIGIN if cloud.viewpoint is None else cloud.viewpoint
-    return np.asarray(option, dtype=np.float64)
-
-
-def _read(item: Item, format: str | None, sample: int | None):
-    from scarp.io import read_points
-
-    return read_points(item.source, format=format if item.source == "-" else None, sample=sample)
-
-
 def _batches(items: Sequence[Item], size: int = BATCH) -> Iterator[list[Item]]:
     for start in range(0, len(items), size):
         yield list(items[start:start + size])
-
-
-def _load_batch(batch: list[Item], format: str | None, sample: int | None, summary: Summary, pool=None):
-    """``(item, cloud)`` for each file of ``batch`` that reads, ``cloud`` a :class:`~scarp.io.PointCloud`;
-    failures go to ``summary``."""
-
-    def attempt(item: Item):
-        try:
-            return item, _read(item, format, sample), None
-        except ScarpError as error:
-            return item, None, str(error)
-
-    loaded = []
-    for item, cloud, error in (pool.map(attempt, batch) if pool else map(attempt, batch)):
-        if error is None:
-            loaded.append((item, cloud))
-        else:
-            summary.failures.append((item.source, error))
-    return loaded
-
-
-def written_points(result: Completion, cloud: np.ndarray, *, merge: bool = False,
-                   observed: bool = True) -> np.ndarray:
-    """What ``scarp complete`` writes for ``result``, the completion of ``cloud`` (N, 3): with
-    ``merge`` the completion and every point the cleaning kept, else with ``observed`` the completion
-    and the points the network saw, else the completion alone."""
-    if merge:
-        return np.vstack([result.points, cloud[result.kept]])
-    return result.with_observed if observed else result.points
 
 
 def complete_files(*, inputs: Sequence[str], out: str | None = None, category: str = "auto",
@@ -303,15 +178,13 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
         return summary
     models = completers(**options)
     for batch in batches:
-        _complete_batch(batch, models, summary, target=target, **writing)
+        complete_batch(batch, models, summary, target=target, **writing)
         if progress:
             progress(len(batch))
     return summary
 
 
 def _cores() -> int:
-    import os
-
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
@@ -338,6 +211,9 @@ def _complete_in_processes(batches: list[list[Item]], jobs: int, summary: Summar
             summary.notes += part.notes
             if progress:
                 progress(part.done + len(part.failures))
+        # Done: let the workers end by themselves; leaving the block would terminate them.
+        pool.close()
+        pool.join()
 
 
 _worker_models: dict = {}
@@ -353,61 +229,33 @@ def _start_worker(threads: int) -> None:
     signal.signal(signal.SIGTERM, _interrupt)
 
 
+_busy = False
+
+
 def _interrupt(signum, frame) -> None:
+    # Between batches a worker has nothing to clean up; in one, unwinding removes what it was writing.
+    if not _busy:
+        os._exit(130)
     raise KeyboardInterrupt
 
 
 def _worker_batch(task: tuple) -> Summary:
+    global _busy
     batch, paths, options, writing = task
     key = tuple(sorted(options.items()))
-    if key not in _worker_models:
-        _worker_models[key] = completers(**options)
     targets = {item.source: path for item, path in zip(batch, paths)}
     summary = Summary()
-    _complete_batch(batch, _worker_models[key], summary, target=lambda item: targets[item.source], **writing)
-    return summary
-
-
-def _complete_batch(batch: list[Item], models: Sequence[Completer], summary: Summary, *, target: Callable,
-                    format: str | None, sample: int | None, merge: bool, observed: bool, pose_json: bool,
-                    workers: int = 1, viewpoint: str | tuple = "auto") -> None:
-    from scarp.io import write_points
-    from scarp.io.atomic import atomic_write
-
-    if workers > 1:
-        with ThreadPoolExecutor(workers) as pool:
-            loaded = _load_batch(batch, format, sample, summary, pool)
-    else:
-        loaded = _load_batch(batch, format, sample, summary)
+    _busy = True
     try:
-        results = best_completions(models, [cloud.points for _, cloud in loaded],
-                                   [viewpoint_of(viewpoint, cloud) for _, cloud in loaded]) if loaded else []
-    except ScarpError:
-        # One bad cloud fails the whole batch: redo it cloud by cloud to find which.
-        results = []
-        for item, cloud in loaded:
-            try:
-                results.append(best_completions(models, [cloud.points], [viewpoint_of(viewpoint, cloud)])[0])
-            except ScarpError as error:
-                summary.failures.append((item.source, str(error)))
-                results.append(None)
-    for (item, cloud), result in zip(loaded, results):
-        if result is None:
-            continue
-        points = written_points(result, cloud.points, merge=merge, observed=observed)
-        path = target(item)
-        try:
-            if path != "-":
-                Path(path).parent.mkdir(parents=True, exist_ok=True)
-            write_points(path, points, format=format)
-            if pose_json and path != "-":
-                path = Path(path)
-                record = json.dumps(pose_record(item.source, result), indent=2).encode()
-                atomic_write(path.with_suffix(path.suffix + ".pose.json"), lambda stream: stream.write(record))
-            summary.done += 1
-            summary.written.append(str(path))
-        except ScarpError as error:
-            summary.failures.append((item.source, str(error)))
+        if key not in _worker_models:
+            _worker_models[key] = completers(**options)
+        complete_batch(batch, _worker_models[key], summary, target=lambda item: targets[item.source], **writing)
+    except KeyboardInterrupt:
+        # Interrupted, and what it was writing is gone: the main process reports it, once.
+        os._exit(130)
+    finally:
+        _busy = False
+    return summary
 
 
 def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | None = None, glob: str = "*",
@@ -431,7 +279,7 @@ def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | 
         return
     models = completers(category=category, weights=weights, refine=refine, clean=clean, among=among)
     for batch in _batches(items):
-        for item, cloud in _load_batch(batch, format, sample, summary):
+        for item, cloud in load_batch(batch, format, sample, summary):
             try:
                 completion = best_completions(models, [cloud.points], [viewpoint_of(viewpoint, cloud)])[0]
             except ScarpError as error:
@@ -458,7 +306,7 @@ def canonicalize_file(*, input: str, out: str | None = None, category: str = "au
     if out != "-" and Path(out).exists() and not overwrite:
         raise ScarpError(f"{out} exists; pass --overwrite to replace it")
     fmt = format_of(out, format)
-    read = _read(item, format, sample)
+    read = read_item(item, format, sample)
     cloud = read.points
     models = completers(category=category, weights=weights, refine=refine, clean=clean)
     completion = best_completions(models, [cloud], [viewpoint_of(viewpoint, read)])[0]

@@ -14,38 +14,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable, Sequence
 
+from scarp.cluster import start_ray
 from scarp.errors import ScarpError
 
 BLOCK = 32
-
-
-def import_ray():
-    """The ``ray`` package, or a ScarpError that says how to install it."""
-    try:
-        import ray
-        import ray.data  # noqa: F401
-    except ImportError:
-        raise ScarpError("--ray needs Ray: pip install 'scarp[ray]'") from None
-    return ray
-
-
-def start_ray(address: str):
-    """Join the cluster at ``address`` (``auto``, ``ray://host:port``), or start a local Ray for
-    ``local``; a Ray already started in this process is used as it is."""
-    import logging
-
-    ray = import_ray()
-    if not ray.is_initialized():
-        try:
-            ray.init(address=None if address == "local" else address, include_dashboard=False,
-                     log_to_driver=False, logging_level=logging.WARNING)
-        except (ConnectionError, RuntimeError, ValueError) as error:
-            raise ScarpError(f"--ray {address}: cannot start or join Ray ({str(error).splitlines()[0]})") from None
-    # scarp's own progress bar reports on stderr; Ray Data's would interleave with it.
-    context = ray.data.DataContext.get_current()
-    context.enable_progress_bars = context.print_on_execution_start = context.enable_auto_log_stats = False
-    logging.getLogger("ray.data").setLevel(logging.WARNING)
-    return ray
 
 
 def _workers(ray) -> int:
@@ -57,7 +29,7 @@ class _CompleteActor:
 
     def __init__(self, *, category, weights, refine, clean, format, sample, merge, observed, pose_json, viewpoint,
                  among):
-        from scarp.inference.files import completers
+        from scarp.inference.batch import completers
 
         self.models = completers(category=category, weights=weights, refine=refine, clean=clean, among=among)
         self.options = dict(format=format, sample=sample, merge=merge, observed=observed, pose_json=pose_json,
@@ -66,13 +38,13 @@ class _CompleteActor:
     def __call__(self, block: dict) -> dict:
         import numpy as np
 
-        from scarp.inference.files import Item, Summary, _complete_batch
+        from scarp.inference.batch import Item, Summary, complete_batch
 
         items = [Item(str(s), Path(str(r)), None if not f else str(f))
                  for s, r, f in zip(block["source"], block["relative"], block["folder"])]
         targets = dict(zip((str(s) for s in block["source"]), (str(t) for t in block["target"])))
         summary = Summary()
-        _complete_batch(items, self.models, summary, target=lambda item: targets[item.source], **self.options)
+        complete_batch(items, self.models, summary, target=lambda item: targets[item.source], **self.options)
         failed = dict(summary.failures)
         return {"source": np.array([i.source for i in items]),
                 "message": np.array([failed.get(i.source, "") for i in items])}
@@ -82,7 +54,7 @@ class _PoseActor:
     """Holds the models; returns the pose record of each file of a block, as JSON."""
 
     def __init__(self, *, category, weights, refine, clean, format, sample, viewpoint, among):
-        from scarp.inference.files import completers
+        from scarp.inference.batch import completers
 
         self.models = completers(category=category, weights=weights, refine=refine, clean=clean, among=among)
         self.format, self.sample, self.viewpoint = format, sample, viewpoint
@@ -92,12 +64,12 @@ class _PoseActor:
 
         import numpy as np
 
-        from scarp.inference.files import Item, _read, best_completions, pose_record, viewpoint_of
+        from scarp.inference.batch import Item, best_completions, pose_record, read_item, viewpoint_of
 
         records, messages = [], []
         for source in (str(s) for s in block["source"]):
             try:
-                cloud = _read(Item(source, Path(source).name), self.format, self.sample)
+                cloud = read_item(Item(source, Path(source).name), self.format, self.sample)
                 completion = best_completions(self.models, [cloud.points], [viewpoint_of(self.viewpoint, cloud)])[0]
                 records.append(json.dumps(pose_record(source, completion)))
                 messages.append("")
@@ -115,7 +87,7 @@ def _dataset(ray, rows: list[dict], actor, options: dict):
 
 
 def complete_on_ray(*, address: str, items: Sequence, target: Callable, summary, progress=None, **options) -> None:
-    """Complete ``items`` (:class:`~scarp.inference.files.Item`) on Ray, writing each to ``target(item)``;
+    """Complete ``items`` (:class:`~scarp.inference.batch.Item`) on Ray, writing each to ``target(item)``;
     counts and failures go to ``summary`` as on the local path."""
     ray = start_ray(address)
     rows = [dict(source=i.source, relative=str(i.relative), folder=i.folder or "", target=target(i)) for i in items]

@@ -16,6 +16,15 @@ from pathlib import Path
 
 from scarp.errors import ScarpError, one_line
 
+CLASSIFIER = "classifier"
+"""Stem of the classifier's card and weights in the weights folder."""
+
+SCENE_CLASSIFIER = "classifier_scene"
+"""Stem of the classifier that ``--scene`` uses where it is installed: trained on the pieces that the
+scene segmentation cuts as well as on whole views (docs/scenes.md)."""
+
+CLASSIFIERS = (CLASSIFIER, SCENE_CLASSIFIER)
+
 
 def weights_folder() -> Path:
     """``$SCARP_WEIGHTS``, the checkout's ``weights/``, or ``<prefix>/share/scarp/weights``."""
@@ -74,10 +83,37 @@ def load_run(folder: str | os.PathLike):
         state = read_weights(run / "model.safetensors")
     try:
         model = build_model(saved["kind"], ScarpConfig.from_dict(saved["model"]))
-        model.load_state_dict(state)
+        model.load_state_dict(fit_state(model, state))
     except (KeyError, TypeError, RuntimeError) as error:
         raise ScarpError(f"{folder}: its weights do not fit its config ({one_line(error)})") from None
     return model.eval(), saved
+
+
+def fit_state(model, state: dict) -> dict:
+    """``state``, read from a file, as ``model`` takes it: the model's own keys only, and the buffers
+    of its e3nn layers (Clebsch-Gordan coefficients, output masks) as the model computed them,
+    since a float16 file rounds them. A key the model needs and ``state`` lacks stays missing, for
+    ``load_state_dict`` to report."""
+    own = model.state_dict()
+    computed = {f"{name}.{key}" if name else key for name, module in model.named_modules()
+                if type(module).__module__.startswith("e3nn") for key, _ in module.named_buffers()}
+    return {k: own[k] if k in computed else state[k] for k in own if k in computed or k in state}
+
+
+def pose_constants_path(folder: str | os.PathLike, config) -> Path:
+    """Where ``scarp export`` puts the plain pose layers' constants for networks of ``config``."""
+    from scarp.model.plain import constants_key
+
+    return Path(folder) / f"pose-{constants_key(config)}.safetensors"
+
+
+def read_pose_constants(folder: str | os.PathLike, config) -> dict | None:
+    """The constants of :mod:`scarp.model.plain` for ``config`` in ``folder``; None where they are
+    not there or do not cover the network, which then runs on e3nn's layers."""
+    from scarp.model.plain import supports
+
+    path = pose_constants_path(folder, config)
+    return read_weights(path) if supports(config) and path.is_file() else None
 
 
 def read_card(path: str | os.PathLike, *, verify: bool = True) -> dict:

@@ -73,12 +73,13 @@ class ShapeOnly(nn.Module):
         return dict(output=output, centre=centre, extent=extent)
 
 
-def build_model(kind: str, config: ScarpConfig) -> nn.Module:
-    """``scarp`` (the network), or a baseline: ``naive`` or ``multistage``."""
+def build_model(kind: str, config: ScarpConfig, constants: dict | None = None) -> nn.Module:
+    """``scarp`` (the network; with ``constants``, its pose branch of plain layers), or a baseline:
+    ``naive`` or ``multistage``."""
     from scarp.model.network import Scarp
 
     if kind == "scarp":
-        return Scarp(config)
+        return Scarp(config, constants)
     if config.features != "both":
         raise ScarpError(f"features={config.features!r} is an ablation of SCARP; the baselines have no pose branch")
     if kind == "naive":

@@ -90,13 +90,15 @@ class Scarp(nn.Module):
 
     Args:
         config: a :class:`ScarpConfig`.
+        constants: the pose branch's constants for its plain layers (:mod:`scarp.model.plain`),
+            to run without e3nn; None builds it of e3nn's layers.
     """
 
-    def __init__(self, config: ScarpConfig = ScarpConfig()):
+    def __init__(self, config: ScarpConfig = ScarpConfig(), constants: dict | None = None):
         super().__init__()
         self.config = config
         self.pose = PoseEncoder(config.pose_widths, config.pose_levels, config.neighbours, config.code,
-                                head=config.rotation_head, product=config.product)
+                                head=config.rotation_head, product=config.product, constants=constants)
         self.shape, self.fusion, self.generator = shape_parts(config, 0 if config.features == "shape" else config.code)
 
     @property

@@ -5,6 +5,7 @@ All take batched row-vector clouds ``(B, N, 3)``.
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 
 
@@ -23,7 +24,7 @@ def normalise(points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.T
 
 
 def farthest_point_sample(points: torch.Tensor, count: int, lengths: torch.Tensor | None = None) -> torch.Tensor:
-    """Indices of ``count`` points chosen by farthest-point sampling.
+    """Indices of ``count`` points chosen by farthest-point sampling (``fpsample``, compiled).
 
     It starts from the point farthest from the centroid, so the choice
     commutes with rotations and translations of the input (ties aside).
@@ -36,31 +37,21 @@ def farthest_point_sample(points: torch.Tensor, count: int, lengths: torch.Tenso
         lengths: (B,) int64, the points of each row (the rest is padding, never chosen); default N.
 
     Returns:
-        (B, M) int64 indices.
+        (B, M) int64 indices, on the device of ``points``.
     """
+    import fpsample
+
     b, n, _ = points.shape
-    available = n if lengths is None else int(lengths.min())
-    if count > available:
-        raise ValueError(f"cannot sample {count} of {available} points")
-    with torch.no_grad():
-        nearest = torch.full((b, n), float("inf"), dtype=points.dtype, device=points.device)
-        if lengths is None:
-            start = (points - points.mean(dim=1, keepdim=True)).norm(dim=-1)
-        else:
-            padding = torch.arange(n, device=points.device)[None] >= lengths[:, None]
-            # Each row's centroid over its own points, computed as for the row alone.
-            centres = torch.stack([points[j, :length].mean(dim=0) for j, length in enumerate(lengths.tolist())])
-            start = (points - centres[:, None]).norm(dim=-1).masked_fill(padding, float("-inf"))
-            nearest = nearest.masked_fill(padding, float("-inf"))
-        chosen = torch.empty(b, count, dtype=torch.long, device=points.device)
-        current = start.argmax(dim=1)
-        rows = torch.arange(b, device=points.device)
-        for k in range(count):
-            chosen[:, k] = current
-            distance = (points - points[rows, current][:, None, :]).square().sum(-1)
-            nearest = torch.minimum(nearest, distance)
-            current = nearest.argmax(dim=1)
-    return chosen
+    sizes = [n] * b if lengths is None else lengths.tolist()
+    if count > min(sizes, default=n):
+        raise ValueError(f"cannot sample {count} of {min(sizes)} points")
+    rows = points.detach().cpu().numpy()
+    chosen = np.empty((b, count), dtype=np.int64)
+    for j, (row, size) in enumerate(zip(rows, sizes)):
+        own = row[:size]
+        start = int(np.linalg.norm(own - own.mean(axis=0), axis=1).argmax())
+        chosen[j] = fpsample.fps_sampling(own, count, start_idx=start)
+    return torch.from_numpy(chosen).to(points.device)
 
 
 def gather(values: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
@@ -69,6 +60,23 @@ def gather(values: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
     flat = index.reshape(b, -1)
     picked = torch.gather(values, 1, flat[..., None].expand(-1, -1, values.shape[-1]))
     return picked.reshape(*index.shape, values.shape[-1])
+
+
+def edge_geometry(source: torch.Tensor, target: torch.Tensor, neighbours: torch.Tensor
+                  ) -> tuple[torch.Tensor, torch.Tensor]:
+    """Unit vectors and lengths of the edges from each target to its neighbours.
+
+    Args:
+        source: (B, N, 3), target: (B, M, 3), neighbours: (B, M, k) source indices.
+
+    Returns:
+        unit (B, M, k, 3), zero for a zero edge (a point and itself), and the lengths (B, M, k)
+        over the longest of each target's edges.
+    """
+    edge = gather(source, neighbours) - target[:, :, None, :]
+    length = edge.norm(dim=-1)
+    reach = length.amax(dim=-1, keepdim=True).clamp_min(1e-9)
+    return edge / length[..., None].clamp_min(1e-9), length / reach
 
 
 def knn(query: torch.Tensor, points: torch.Tensor, k: int) -> torch.Tensor:

@@ -23,7 +23,7 @@ import torch
 from torch import nn
 
 from scarp.model.e3nn_import import import_e3nn
-from scarp.model.ops import farthest_point_sample, gather, knn, normalise
+from scarp.model.ops import edge_geometry, farthest_point_sample, gather, knn, normalise
 
 
 class PointConvolution(nn.Module):
@@ -91,13 +91,10 @@ class PointConvolution(nn.Module):
         e3nn = import_e3nn()
         o3, soft_one_hot_linspace = e3nn.o3, e3nn.math.soft_one_hot_linspace
 
-        edge = gather(source, neighbours) - target[:, :, None, :]
-        length = edge.norm(dim=-1)
-        reach = length.amax(dim=-1, keepdim=True).clamp_min(1e-9)
         # Unit vectors by hand: a zero edge (a point and itself) then has Y_l = 0 for l > 0.
-        unit = edge / length[..., None].clamp_min(1e-9)
+        unit, distance = edge_geometry(source, target, neighbours)
         sh = o3.spherical_harmonics(self.irreps_sh, unit, normalize=False, normalization="component")
-        radial = soft_one_hot_linspace(length / reach, 0.0, 1.0, self.basis, basis="smooth_finite", cutoff=False)
+        radial = soft_one_hot_linspace(distance, 0.0, 1.0, self.basis, basis="smooth_finite", cutoff=False)
         messages = self.tp(gather(features, neighbours), sh, self.radial(radial))
         return self.gate(self.mix(messages.mean(dim=2)))
 
@@ -117,28 +114,39 @@ class PoseEncoder(nn.Module):
     """
 
     def __init__(self, widths=(16, 8, 4), levels=(256, 64, 16), k: int = 16, code: int = 64, lmax: int = 2,
-                 head: str = "axis", product: str = "full"):
+                 head: str = "axis", product: str = "full", constants: dict | None = None):
         super().__init__()
-        o3 = import_e3nn().o3
-
         self.head = head
-
         s, v, t = widths
-        hidden = f"{s}x0e + {v}x1o + {t}x2e"
-        self.levels, self.k = tuple(levels), k
-        irreps = ["1x0e + 1x1o"] + [hidden] * len(levels)
-        self.convolutions = nn.ModuleList(PointConvolution(irreps[i], irreps[i + 1], lmax, product=product)
-                                          for i in range(len(levels)))
-        self.hidden = o3.Irreps(self.convolutions[-1].irreps_out)
-        # Four attention heads: up (l=2), sign and front vectors, translation; a fifth pools the invariant code.
-        self.score = nn.Linear(self.hidden.count("0e"), 5)
-        self.up = o3.Linear(self.hidden, "1x2e")
-        self.vectors = o3.Linear(self.hidden, "3x1o")
-        self.invariants = o3.Linear(self.hidden, f"{code + 1}x0e")
+        self.levels, self.k, self.code, self.scalars = tuple(levels), k, code, s
+        heads = dict(up="1x2e", vectors="3x1o", invariants=f"{code + 1}x0e")
         if head == "svd":
-            self.frame = o3.Linear(self.hidden, "3x1o")
-        self.code = code
-        self.register_buffer("cg", o3.wigner_3j(1, 1, 2) * 5 ** 0.5, persistent=False)
+            heads["frame"] = "3x1o"
+        if constants is None:
+            o3 = import_e3nn().o3
+            hidden = f"{s}x0e + {v}x1o + {t}x2e"
+            irreps = ["1x0e + 1x1o"] + [hidden] * len(levels)
+            self.convolutions = nn.ModuleList(PointConvolution(irreps[i], irreps[i + 1], lmax, product=product)
+                                              for i in range(len(levels)))
+
+            def linear(name, irreps_out):
+                return o3.Linear(self.convolutions[-1].irreps_out, irreps_out)
+
+            cg = o3.wigner_3j(1, 1, 2) * 5 ** 0.5
+        else:
+            from scarp.model.plain import PlainConvolution, PlainLinear
+
+            self.convolutions = nn.ModuleList(PlainConvolution(constants, f"conv{i}") for i in range(len(levels)))
+
+            def linear(name, irreps_out):
+                return PlainLinear(constants, name)
+
+            cg = constants["cg"].float()
+        # Four attention heads: up (l=2), sign and front vectors, translation; a fifth pools the invariant code.
+        self.score = nn.Linear(s, 5)
+        for name, irreps_out in heads.items():
+            setattr(self, name, linear(name, irreps_out))
+        self.register_buffer("cg", cg, persistent=False)
 
     def forward(self, points: torch.Tensor) -> dict[str, torch.Tensor]:
         """
@@ -160,7 +168,7 @@ class PoseEncoder(nn.Module):
             target = gather(source, farthest_point_sample(source, count))
             features = conv(features, source, target, knn(target, source, self.k))
             source = target
-        scalars = features[..., : self.hidden.count("0e")]
+        scalars = features[..., : self.scalars]
         weights = torch.softmax(self.score(scalars), dim=1)  # (B, P, 5)
         pooled = torch.einsum("bph,bpd->bhd", weights, features)
         up2 = self.up(pooled[:, 0])

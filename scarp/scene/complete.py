@@ -22,7 +22,7 @@ from typing import Sequence
 
 import numpy as np
 
-from scarp.inference.completer import Completion, explained_fraction
+from scarp.inference.completer import Completion
 
 
 @dataclass(frozen=True)
@@ -62,7 +62,7 @@ def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True
 
     Args:
         points: (N, 3) the scene, any units and frame.
-        models: what :func:`scarp.inference.files.completers` returns.
+        models: what :func:`scarp.inference.batch.completers` returns.
         gravity: use the table's normal as the up axis of tabletop objects where it explains them.
         join, reach: two pieces less than ``reach`` point spacings apart are one object when one
             completion of both explains at least ``join`` times the share of their points that
@@ -78,7 +78,7 @@ def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True
         seed, min_points: as in :func:`~scarp.scene.segment.segment_scene`.
     """
     from scarp.data.shapes import CATEGORIES
-    from scarp.inference.files import best_completions
+    from scarp.inference.batch import best_completions
     from scarp.scene.gravity import with_gravity
     from scarp.scene.segment import segment_scene
 
@@ -108,7 +108,7 @@ def _join_pieces(points: np.ndarray, pieces: list[np.ndarray], completions: list
     do (:func:`complete_scene` says how nearly)."""
     from scipy.spatial import cKDTree
 
-    from scarp.inference.files import best_completions
+    from scarp.inference.batch import best_completions
 
     groups = list(zip(pieces, completions))
     rejected: set[tuple[int, ...]] = set()

@@ -21,16 +21,17 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 
 from scarp.errors import ScarpError
-from scarp.inference.files import Summary, expand_inputs, pose_record, written_points
+from scarp.inference.batch import Summary, pose_record, written_points
+from scarp.inference.files import expand_inputs
 
 
 def scene_models(*, category: str, weights: str | None, refine: bool = True):
-    """The models of :func:`scarp.inference.files.completers`; ``auto`` picks among the installed
+    """The models of :func:`scarp.inference.batch.completers`; ``auto`` picks among the installed
     tabletop categories only, since a scene's objects stand on a table, with the scene classifier
     where it is installed."""
     from scarp.data.shapes import CATEGORIES
-    from scarp.inference.classify import SCENE_CLASSIFIER
-    from scarp.inference.files import completers
+    from scarp.inference.batch import completers
+    from scarp.inference.weights import SCENE_CLASSIFIER
 
     tabletop = [name for name, c in CATEGORIES.items() if c.kind == "tabletop"]
     return completers(category=category, weights=weights, refine=refine, clean=True, among=tabletop,
@@ -161,3 +162,27 @@ def pose_scenes(*, inputs: Sequence[str], category: str = "auto", weights: str |
             record.update(id=k, observed_points=int(len(found.indices)), input_points=len(points),
                           upright=found.upright, plane=plane)
             yield record
+
+
+def grasp_scene_file(*, input: str, out: str | None = None, category: str = "auto", weights: str | None = None,
+                     count: int = 30, metres_per_unit: float = 1.0, format: str | None = None,
+                     overwrite: bool = False, seed: int = 0) -> dict:
+    """``scarp grasp --scene --complete``: grasps proposed on each object's completion of a tabletop
+    scene, kept where they clear the table and the other objects (:mod:`scarp.scene.grasp`), written
+    as :func:`scarp.grasp.files.grasp_file` writes a scan's; each grasp has an ``object`` id, and
+    ``objects`` lists the objects with their grasps kept and dropped."""
+    from scarp.grasp.files import grasps_in_units, grasps_output, read_scan, write_grasps
+    from scarp.scene.complete import complete_scene
+    from scarp.scene.grasp import scene_grasps
+
+    out = grasps_output(input, out, format=format, overwrite=overwrite, metres_per_unit=metres_per_unit)
+    cloud = read_scan(input, format)
+    result = complete_scene(cloud, scene_models(category=category, weights=weights))
+    per_object = scene_grasps(cloud, result, metres_per_unit=metres_per_unit, count=count, seed=seed)
+    grasps = [dict(g, object=o["id"]) for o in per_object for g in grasps_in_units(o["grasps"], metres_per_unit)]
+    grasps.sort(key=lambda g: -g["score"])
+    objects = [dict(id=o["id"], category=o["category"], grasps=len(o["grasps"]), dropped=o["dropped"])
+               for o in per_object]
+    plane = None if result.plane is None else result.plane.tolist()
+    return write_grasps(out, dict(file=input, metres_per_unit=metres_per_unit, completed=True, category=None,
+                                  scene=True, plane=plane, objects=objects, grasps=grasps))

@@ -11,7 +11,7 @@ import json
 import os
 from pathlib import Path
 
-from scarp import __version__
+from scarp._version import __version__
 from scarp.errors import ScarpError
 from scarp.inference.weights import sha256_of
 from scarp.io.atomic import atomic_write
@@ -63,7 +63,30 @@ def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.Pa
                       minutes=max(row.get("minutes", 0.0) for row in rows)),
         evaluation=evaluation, evaluations=[evaluation, *more],
     )
+    if saved["kind"] == "scarp":
+        from scarp.model import ScarpConfig
+
+        write_pose_constants(target, ScarpConfig.from_dict(saved["model"]))
     return _write_card(target / f"{category}.json", card)
+
+
+def write_pose_constants(folder: str | os.PathLike, config) -> Path | None:
+    """Write the constants that let networks of ``config`` run without e3nn
+    (:mod:`scarp.model.plain`) into ``folder``, unless they are there; None where the plain layers
+    do not cover the network."""
+    from safetensors.torch import save
+
+    from scarp.inference.weights import pose_constants_path
+    from scarp.model.plain import FORMAT, supports
+    from scarp.model.plain_constants import pose_constants
+
+    if not supports(config):
+        return None
+    path = pose_constants_path(folder, config)
+    if not path.is_file():
+        data = save({k: v.contiguous() for k, v in pose_constants(config).items()}, metadata=dict(format=FORMAT))
+        atomic_write(path, lambda stream: stream.write(data))
+    return path
 
 
 def _log_rows(folder: Path) -> list[dict]:
@@ -88,7 +111,7 @@ def _weights_bytes(path: Path, float16: bool) -> bytes:
 def _export_classifier(folder: Path, saved: dict, evaluations: list[dict], target: Path, name: str | None) -> Path:
     """``out/<name>.safetensors`` (``classifier`` by default, or ``classifier_scene``) and its card;
     ``evaluations`` are ``scarp eval-classifier --json``'s, the first the card's headline."""
-    from scarp.inference.classify import CLASSIFIER, CLASSIFIERS
+    from scarp.inference.weights import CLASSIFIER, CLASSIFIERS
 
     name = name or CLASSIFIER
     if name not in CLASSIFIERS:

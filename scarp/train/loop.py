@@ -30,6 +30,8 @@ class TrainOptions:
         batch: samples per step.
         lr: Adam learning rate.
         max_minutes: wall-clock budget of this invocation.
+        cpu_minutes: CPU-time budget of this invocation, every thread counted (core-minutes with
+            one thread), so that runs sharing a machine get the same compute; 0: none.
         max_steps: stop after this many steps in all (0: no limit).
         log_every, val_every, checkpoint_minutes: cadence of logging, validation and checkpoints.
         val_samples: validation samples used at each validation.
@@ -47,6 +49,7 @@ class TrainOptions:
     batch: int = 16
     lr: float = 1e-3
     max_minutes: float = 60.0
+    cpu_minutes: float = 0.0
     max_steps: int = 0
     log_every: int = 10
     val_every: int = 200
@@ -184,6 +187,8 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         raise ScarpError("--device cuda: no CUDA device is available to torch here")
     if options.batch < 1 or options.lr <= 0 or options.max_minutes <= 0 or options.val_every < 1:
         raise ScarpError("--batch, --lr, --max-minutes and --val-every must be positive")
+    if options.cpu_minutes < 0:
+        raise ScarpError(f"--cpu-minutes must be 0 (no limit) or more, not {options.cpu_minutes}")
     if options.target not in ("full", "partial"):
         raise ScarpError(f"--target must be full or partial, not {options.target!r}")
     if options.target != "full" and kind != "scarp":
@@ -202,7 +207,8 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         kind = saved["kind"]
         # Runs from before the posed loss existed resume without it.
         options = TrainOptions(**{"posed_weight": 0.0, **saved["options"], "max_minutes": options.max_minutes,
-                                  "max_steps": options.max_steps, "device": options.device,
+                                  "cpu_minutes": options.cpu_minutes, "max_steps": options.max_steps,
+                                  "device": options.device,
                                   "keep_best": options.keep_best or saved["options"].get("keep_best", False)})
     else:
         if run.exists() and any(run.iterdir()):
@@ -242,6 +248,7 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
     val_split = _Split(data, "val", config.input_points, device, options.target)
     log = open(run / "log.jsonl", "a")
     start = last_checkpoint = time.monotonic()
+    cpu_start = time.process_time()
     metrics: dict = {}
 
     def save() -> None:
@@ -270,7 +277,9 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
     try:
         while True:
             elapsed = (time.monotonic() - start) / 60
-            if elapsed >= options.max_minutes or (options.max_steps and step >= options.max_steps):
+            cpu = (time.process_time() - cpu_start) / 60
+            if (elapsed >= options.max_minutes or (options.max_steps and step >= options.max_steps)
+                    or (options.cpu_minutes and cpu >= options.cpu_minutes)):
                 break
             model.train()
             index = torch.from_numpy(rng.integers(train_split.size, size=options.batch)).to(device)
@@ -287,7 +296,8 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
             optimiser.step()
             step += 1
             if step % options.log_every == 0:
-                row = {"step": step, "minutes": round(elapsed, 3), **{k: float(v.detach()) for k, v in losses.items()}}
+                row = {"step": step, "minutes": round(elapsed, 3), "cpu_minutes": round(cpu, 3),
+                       **{k: float(v.detach()) for k, v in losses.items()}}
                 log.write(json.dumps(row) + "\n")
                 log.flush()
                 if progress:
