@@ -29,8 +29,8 @@ def _core_minutes(root: Path, name: str) -> float:
 
 def main() -> None:
     root = Path(sys.argv[1] if len(sys.argv) > 1 else "runs")
-    print("| category | SCARP steps | (c) steps | core-minutes, SCARP / (c) | SCARP + ICP | (c) + ICP "
-          "| SCARP + ICP / (c) + ICP | SCARP + ICP, median | (c) + ICP, median |")
+    print("| run | steps, SCARP / (c) | core-minutes, SCARP / (c) | SCARP + ICP | (c) + ICP | ratio "
+          "| what `scarp complete` writes, SCARP | the same, (c) | ratio |")
     print("|---" * 9 + "|")
     ratios = {}
     for category, scarp, baseline, label in PAIRS:
@@ -38,13 +38,13 @@ def main() -> None:
         if not path.is_file():
             continue
         run = json.loads(path.read_text())
-        a, b = run["scarp+icp"], run["multistage+icp"]
-        ratio = a["cd_x1e3"] / b["cd_x1e3"]
-        ratios.setdefault(category, []).append(ratio)
+        a, b = run["scarp+icp"]["cd_x1e3"], run["multistage+icp"]["cd_x1e3"]
+        a_obs, b_obs = run["scarp+icp+obs"]["cd_x1e3"], run["multistage+icp+obs"]["cd_x1e3"]
+        ratios.setdefault(category, []).append(a / b)
+        steps = f"{_steps(root / 'same' / scarp)} / {_steps(root / 'same' / baseline)}"
         minutes = f"{_core_minutes(root, scarp):.1f} / {_core_minutes(root, baseline):.1f}"
-        print(f"| {label} | {_steps(root / 'same' / scarp)} | {_steps(root / 'same' / baseline)} | {minutes} "
-              f"| {a['cd_x1e3']:.3g} | {b['cd_x1e3']:.3g} | {ratio:.3f} | {a['cd_x1e3_median']:.3g} "
-              f"| {b['cd_x1e3_median']:.3g} |")
+        print(f"| {label} | {steps} | {minutes} | {a:.3g} | {b:.3g} | {a / b:.3f} | {a_obs:.3g} | {b_obs:.3g} "
+              f"| {a_obs / b_obs:.3f} |")
     means = [sum(values) / len(values) for values in ratios.values()]
     if means:
         print(f"\nmean over the categories of SCARP + ICP / (c) + ICP (mug: the mean of its seeds): "
