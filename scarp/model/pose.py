@@ -111,6 +111,8 @@ class PoseEncoder(nn.Module):
             three vectors projected onto SO(3)).
         product: the convolutions' tensor product, ``full`` or ``channelwise``
             (see :class:`PointConvolution`).
+        constants: the plain layers' constants for this shape (:mod:`scarp.model.plain`): the
+            same network without e3nn, channel-wise product only; None builds it of e3nn's layers.
     """
 
     def __init__(self, widths=(16, 8, 4), levels=(256, 64, 16), k: int = 16, code: int = 64, lmax: int = 2,
