@@ -156,12 +156,12 @@ class Completer:
     def from_pretrained(cls, category: str, *, folder: str | os.PathLike | None = None,
                         refine: bool = True, clean: bool = True) -> "Completer":
         """The installed model of a category (``weights/<category>.safetensors``); options as in the class."""
-        from scarp.inference.weights import CLASSIFIERS, weights_folder
+        from scarp.inference.weights import installed_models, weights_folder
 
         folder = Path(folder) if folder else weights_folder()
         card = folder / f"{category}.json"
         if not card.is_file():
-            available = sorted(p.stem for p in folder.glob("*.json") if p.stem not in CLASSIFIERS) if folder.is_dir() else []
+            available = sorted(card["category"] for card in installed_models(folder))
             raise ScarpError(f"no installed model for {category!r} in {folder}; installed: {', '.join(available) or 'none'}")
         return cls.load(card, refine=refine, clean=clean)
 

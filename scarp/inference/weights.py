@@ -108,12 +108,14 @@ def pose_constants_path(folder: str | os.PathLike, config) -> Path:
 
 
 def read_pose_constants(folder: str | os.PathLike, config) -> dict | None:
-    """The constants of :mod:`scarp.model.plain` for ``config`` in ``folder``; None where they are
-    not there or do not cover the network, which then runs on e3nn's layers."""
+    """The constants of :mod:`scarp.model.plain` for ``config`` in ``folder``, checked against their
+    card; None where they are not there or do not cover the network, which then runs on e3nn's layers."""
     from scarp.model.plain import supports
 
     path = pose_constants_path(folder, config)
-    return read_weights(path) if supports(config) and path.is_file() else None
+    if not supports(config) or not path.is_file():
+        return None
+    return read_weights(read_card(path)["path"])
 
 
 def read_card(path: str | os.PathLike, *, verify: bool = True) -> dict:

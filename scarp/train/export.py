@@ -86,6 +86,9 @@ def write_pose_constants(folder: str | os.PathLike, config) -> Path | None:
     if not path.is_file():
         data = save({k: v.contiguous() for k, v in pose_constants(config).items()}, metadata=dict(format=FORMAT))
         atomic_write(path, lambda stream: stream.write(data))
+        pose = {k: config.to_dict()[k] for k in ("pose_widths", "pose_levels", "code", "rotation_head", "product")}
+        _write_card(path.with_suffix(".json"), dict(kind="pose-constants", format=FORMAT, weights=path.name,
+                                                    sha256=sha256_of(path), scarp=__version__, config=pose))
     return path
 
 
