@@ -76,15 +76,25 @@ def grasp_eval_command(
     limit: Annotated[int, typer.Option("--limit", help="The first N records of each dataset only (0: all).")] = 0,
     category: Annotated[Optional[str], typer.Option("--category", help="Only the datasets of this category.")] = None,
     weights: WeightsOpt = None,
+    sim: Annotated[bool, typer.Option("--sim", help="Also execute the top 1 and top 5 grasps of each input in physics (MuJoCo, on the true mesh; needs scarp[sim]) and report the share that hold.")] = False,
     json_out: JsonOpt = False,
 ) -> None:
     """The paper's grasp error: grasps proposed on the partial view, SCARP's completion and the true
     object, checked against the true object (C: collides, I: would not grasp it), GE = (C + I) / N.
 
+    With --sim, a Panda-sized hand also closes, lifts 10 cm and shakes at each of the top grasps;
+    "held@k" is the share of the top k that still hold the object. Convex pieces of the meshes are
+    cached in $SCARP_CACHE/convex (default ~/.cache/scarp/convex).
+
     One row per category, then their average.
     """
     from scarp.data.records import read_meta
-    from scarp.grasp.evaluate import METHODS, average, grasp_eval
+    from scarp.grasp.evaluate import METHODS, TOP, average, grasp_eval
+
+    if sim:
+        from scarp.grasp.sim import require
+
+        require()
 
     folders = [d for d in data if category is None or read_meta(d)["category"] == category]
     if not folders:
@@ -94,14 +104,16 @@ def grasp_eval_command(
         for folder in folders:
             counts = read_meta(folder)["counts"].get(split, 0)
             task = progress.add_task(folder, total=min(limit, counts) if limit else counts)
-            summaries.append(grasp_eval(data=folder, split=split, limit=limit, weights=weights,
+            summaries.append(grasp_eval(data=folder, split=split, limit=limit, weights=weights, sim=sim,
                                         progress=lambda k, task=task: progress.advance(task, k)))
     rows = summaries + ([average(summaries)] if len(summaries) > 1 else [])
     if json_out:
         for row in rows:
             print(json.dumps({"category": row["category"], **{m: row[m] for m in METHODS}}))
         return
-    print("category\t" + "\t".join(f"{m} GE\t{m} C\t{m} I" for m in METHODS))
+    held = [f"success_{top}" for top in TOP] if sim else []
+    print("category\t" + "\t".join(f"{m} GE\t{m} C\t{m} I" + "".join(f"\t{m} held@{top}" for top in TOP[:len(held)])
+                                    for m in METHODS))
     for row in rows:
         print(row["category"] + "".join(f"\t{100 * row[m]['ge']:.1f}%\t{row[m]['c']:.2f}\t{row[m]['i']:.2f}"
-                                        for m in METHODS))
+                                        + "".join(f"\t{100 * row[m][key]:.1f}%" for key in held) for m in METHODS))

@@ -20,3 +20,18 @@ def run_scarp(*args: str, stdin: bytes | None = None, cwd: Path | None = None) -
     """Run the CLI as a user would, in a fresh process."""
     return subprocess.run([sys.executable, "-m", "scarp_cli.main", *args], input=stdin, capture_output=True,
                           cwd=cwd, timeout=300)
+
+
+@pytest.fixture
+def observed_only(monkeypatch):
+    """``Completer.from_pretrained`` gives a stand-in whose completion adds no point: what it writes
+    is the observed points alone, so that grasps on it are grasps on the partial view."""
+    from scarp.inference.completer import Completer, Completion
+
+    class ObservedOnly:
+        def complete(self, partial, viewpoint=None):
+            return Completion(points=np.zeros((0, 3)), canonical=np.zeros((0, 3)), rotation=np.eye(3),
+                              translation=np.zeros(3), scale=1.0, category="stand-in", score=1.0,
+                              kept=np.ones(len(partial), dtype=bool), observed=partial)
+
+    monkeypatch.setattr(Completer, "from_pretrained", classmethod(lambda cls, category: ObservedOnly()))

@@ -133,23 +133,13 @@ def test_cli_grasp_writes_json_and_render_draws_it(tmp_path):
     assert bad.returncode == 2 and "--up" in bad.stderr.decode()
 
 
-def test_grasp_eval_proposes_on_what_scarp_complete_writes(tmp_path, monkeypatch):
+def test_grasp_eval_proposes_on_what_scarp_complete_writes(tmp_path, observed_only):
     from scarp.data.synth import Recipe, synthesize
     from scarp.data.views import ViewConfig
     from scarp.grasp.evaluate import grasp_eval
-    from scarp.inference.completer import Completer, Completion
-
-    class ObservedOnly:
-        """A stand-in whose completion adds no point: its output is the observed points alone."""
-
-        def complete(self, partial, viewpoint=None):
-            return Completion(points=np.zeros((0, 3)), canonical=np.zeros((0, 3)), rotation=np.eye(3),
-                              translation=np.zeros(3), scale=1.0, category="mug", score=1.0,
-                              kept=np.ones(len(partial), dtype=bool), observed=partial)
 
     synthesize(recipe=Recipe(category="mug", n=40, seed=3, view=ViewConfig(n_partial=512, n_full=1024)),
                out=tmp_path / "mug")
-    monkeypatch.setattr(Completer, "from_pretrained", classmethod(lambda cls, category: ObservedOnly()))
     summary = grasp_eval(data=tmp_path / "mug", limit=3)
     assert summary["samples"] == 3
     assert summary["scarp"] == summary["partial"]

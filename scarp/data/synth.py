@@ -244,6 +244,28 @@ def _mesh_shard(task: tuple) -> int:
     return len(samples)
 
 
+def record_mesh(meta: dict, shape_seed: int, params: str) -> tuple[np.ndarray, np.ndarray]:
+    """The canonical mesh a record was drawn from: vertices (V, 3) float64 and faces (F, 3) int64.
+
+    Args:
+        meta: the dataset's ``meta.json``.
+        shape_seed: the record's ``shape_seed``.
+        params: the record's ``params`` (JSON).
+    """
+    if meta.get("source") != "meshes":
+        shape = make_shape(meta["category"], int(shape_seed))
+        return shape.vertices, shape.faces
+    from scarp.io import read_mesh
+
+    info = json.loads(params)
+    path = Path(meta["recipe"]["folder"]) / info["source"]
+    if not path.exists():
+        raise ScarpError(f"{path}: the mesh of this dataset's records is gone (its path is relative to the "
+                         "folder the dataset was made in; run from there)")
+    vertices, faces = read_mesh(path)
+    return normalise_mesh(vertices, faces, up=info["up"]), faces
+
+
 def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.PathLike, up: str = "z",
                 y_up: Sequence[str] = (), views: int = 4, seed: int = 0, split: str = "test",
                 view: ViewConfig | None = None, workers: int = 1, overwrite: bool = False, progress: Callable[[int], None] | None = None) -> dict:
