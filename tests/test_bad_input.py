@@ -47,15 +47,21 @@ CASES = {
 }
 
 
-@pytest.mark.parametrize("case", list(CASES), ids=list(CASES))
-@pytest.mark.parametrize("command", ["cd", "metrics"])
-def test_bad_input_is_one_clear_line_and_exit_2(tmp_path, case, command):
+def bad_file(folder, case):
+    """The file of ``CASES[case]`` made in ``folder``: its path and the words its message must hold."""
     name, content, words = CASES[case]
-    bad = tmp_path / name
+    bad = folder / name
     if content == "DIR":
         bad.mkdir()
     elif content is not None:
         bad.write_bytes(content)
+    return bad, words
+
+
+@pytest.mark.parametrize("case", list(CASES), ids=list(CASES))
+@pytest.mark.parametrize("command", ["cd", "metrics"])
+def test_bad_input_is_one_clear_line_and_exit_2(tmp_path, case, command):
+    bad, words = bad_file(tmp_path, case)
     good = tmp_path / "good.ply"
     write_points(good, POINTS)
     before = sorted(p.name for p in tmp_path.iterdir())

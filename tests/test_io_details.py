@@ -1,0 +1,184 @@
+"""Details of the readers and writers that a user meets: messages, dtypes, defaults, pickles."""
+
+import io
+
+import numpy as np
+import pytest
+
+from scarp.errors import ScarpError
+from scarp.io import read_bytes, read_mesh, read_points, write_points
+from scarp.io.arrays import read_npy, read_npz
+from scarp.io.cloud import PointCloud
+from scarp.io.mesh import sample_mesh
+
+TRIANGLE = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+
+
+class _Pipe(io.RawIOBase):
+    """A stream that cannot seek, like stdin."""
+
+    def __init__(self, data: bytes):
+        self._data = io.BytesIO(data)
+
+    def readable(self):
+        return True
+
+    def seekable(self):
+        return False
+
+    def readinto(self, buffer):
+        chunk = self._data.read(len(buffer))
+        buffer[: len(chunk)] = chunk
+        return len(chunk)
+
+
+def _npy(array, **options) -> bytes:
+    stream = io.BytesIO()
+    np.save(stream, array, **options)
+    return stream.getvalue()
+
+
+def _npz(**arrays) -> bytes:
+    stream = io.BytesIO()
+    np.savez(stream, **arrays)
+    return stream.getvalue()
+
+
+def test_npy_and_npz_read_from_a_stream_that_cannot_seek():
+    points = np.arange(12, dtype=np.float32).reshape(4, 3)
+    assert np.array_equal(read_npy(_Pipe(_npy(points)), "p.npy").points, points)
+    assert np.array_equal(read_npz(_Pipe(_npz(points=points)), "p.npz").points, points)
+    seekable = io.BytesIO(_npy(points))
+    seekable.seek(0)
+    assert np.array_equal(read_npy(seekable, "p.npy").points, points)
+
+
+def test_pickled_arrays_are_refused_not_loaded():
+    pickled = _npy(np.array([{"a": 1}, None], dtype=object), allow_pickle=True)
+    with pytest.raises(ScarpError, match=r"^x\.npy: not a valid NPY file \(Object arrays cannot be loaded"):
+        read_bytes(pickled, format="npy", name="x.npy")
+    stream = io.BytesIO()
+    np.savez(stream, points=np.array([object()], dtype=object))
+    with pytest.raises(ScarpError, match="Object arrays cannot be loaded"):
+        read_bytes(stream.getvalue(), format="npz", name="x.npz")
+
+
+def test_npz_keys():
+    points = np.arange(6, dtype=np.float64).reshape(2, 3)
+    assert np.array_equal(read_npz(io.BytesIO(_npz(cloud=points)), "a.npz").points, points)
+    both = read_npz(io.BytesIO(_npz(other=points + 1, points=points)), "b.npz")
+    assert np.array_equal(both.points, points)
+    with pytest.raises(ScarpError, match=r"^c\.npz: \.npz holds \['a', 'b'\]; name the points array 'points'$"):
+        read_npz(io.BytesIO(_npz(a=points, b=points)), "c.npz")
+    with pytest.raises(ScarpError, match=r"^d\.npz: \.npz holds no arrays; name the points array 'points'$"):
+        read_npz(io.BytesIO(_npz()), "d.npz")
+    with pytest.raises(ScarpError, match=r"^e\.npz: not a valid \.npz \(zip\) archive$"):
+        read_npz(io.BytesIO(b"PK\x03\x04 not a zip"), "e.npz")
+    extras = read_npz(io.BytesIO(_npz(points=points, normals=points.astype(np.float64),
+                                      colors=np.array([[1, 2, 3], [4, 5, 6]], dtype=np.int64))), "f.npz")
+    assert extras.normals.dtype == np.float32 and extras.colors.dtype == np.uint8
+    assert np.array_equal(extras.colors, [[1, 2, 3], [4, 5, 6]])
+    plain = read_npz(io.BytesIO(_npz(points=points)), "g.npz")
+    assert plain.normals is None and plain.colors is None
+
+
+def test_read_bytes_defaults_and_messages():
+    one = read_bytes(b"1 2 3\n", format="xyz")
+    assert one.points.shape == (1, 3)  # one point is enough by default
+    with pytest.raises(ScarpError, match=r"^<bytes>: the file is empty$"):
+        read_bytes(b"", format="xyz")
+    with pytest.raises(ScarpError, match=r"^scan\.xyz: cannot parse numbers"):
+        read_bytes(b"a b c\n", format="xyz", name="scan.xyz")
+    with pytest.raises(ScarpError, match=r"^cloud\.bin: unknown format 'bin'"):
+        read_bytes(b"1 2 3\n", format="", name="cloud.bin")
+    assert read_bytes(b"1 2 3\n4 5 6\n", format="", name="cloud.xyz").points.shape == (2, 3)
+    obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+    sampled = read_bytes(obj, format="obj", sample=7, seed=5)
+    assert sampled.points.shape == (7, 3)
+    assert np.array_equal(sampled.points, read_bytes(obj, format="obj", sample=7, seed=5).points)
+    assert not np.array_equal(sampled.points, read_bytes(obj, format="obj", sample=7, seed=6).points)
+    assert np.array_equal(read_bytes(obj, format="obj", sample=7).points,
+                          read_bytes(obj, format="obj", sample=7, seed=0).points)
+
+
+def _obj(tmp_path, text, name="m.obj"):
+    (tmp_path / name).write_text(text)
+    return tmp_path / name
+
+
+def test_read_mesh_checks_and_dtypes(tmp_path):
+    good = _obj(tmp_path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 1 0\nf 1 2 3\nf 2 1 4\n")
+    vertices, faces = read_mesh(good)
+    # The file's vertices stay as they are: the duplicated fourth one is not merged away.
+    assert vertices.dtype == np.float64 and faces.dtype == np.int64 and vertices.shape == (4, 3)
+    assert np.array_equal(faces, [[0, 1, 2], [1, 0, 3]])
+    with pytest.raises(ScarpError, match=f"^{tmp_path / 'n.obj'}: the mesh has no faces$".replace("/", ".")):
+        read_mesh(_obj(tmp_path, "v 0 0 0\nv 1 0 0\nv 0 1 0\n", "n.obj"))
+    renamed = tmp_path / "mesh.dat"
+    renamed.write_bytes(good.read_bytes())
+    assert read_mesh(renamed, format="obj")[0].shape == (4, 3)
+    with pytest.raises(ScarpError, match="unknown format 'dat'"):
+        read_mesh(renamed)
+    ply = tmp_path / "f.ply"
+    ply.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                    b"property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                    b"0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n")
+    with pytest.raises(ScarpError, match=r"f\.ply: faces refer to vertices that do not exist$"):
+        read_mesh(ply)
+    ply.write_bytes(ply.read_bytes().replace(b"3 0 1 3", b"3 0 1 2").replace(b"1 0 0\n", b"nan 0 0\n"))
+    with pytest.raises(ScarpError, match=r"f\.ply: the mesh has NaN or Inf vertices$"):
+        read_mesh(ply)
+    ply.write_bytes(ply.read_bytes().replace(b"nan 0 0\n", b"1 0 0\n"))
+    vertices, _ = read_mesh(ply)
+    assert vertices.dtype == np.float64  # from the file's float32
+    with pytest.raises(ScarpError, match=r"c\.xyz: the mesh has no faces$"):
+        read_mesh(_obj(tmp_path, "1 2 3\n", "c.xyz"))
+
+
+def test_sample_mesh_checks(tmp_path):
+    faces = np.array([[0, 1, 2]])
+    one = sample_mesh(TRIANGLE, faces, 1)
+    assert one.shape == (1, 3) and one.dtype == np.float64
+    assert sample_mesh(TRIANGLE.astype(np.float32), faces, 4).dtype == np.float64
+    with pytest.raises(ScarpError, match=r"^--sample must be at least 1, not 0$"):
+        sample_mesh(TRIANGLE, faces, 0)
+    with pytest.raises(ScarpError, match=r"^mesh: the mesh has no faces, so there is no surface to sample$"):
+        sample_mesh(TRIANGLE, np.zeros((0, 3), dtype=np.int64), 5)
+    for bad in ([[0, 1, 3]], [[-1, 1, 2]]):
+        with pytest.raises(ScarpError, match=r"^t\.ply: faces refer to vertices that do not exist$"):
+            sample_mesh(TRIANGLE, np.array(bad), 5, name="t.ply")
+    with pytest.raises(ScarpError, match=r"^mesh: the mesh has NaN or Inf vertices$"):
+        sample_mesh(TRIANGLE * np.array([1, np.nan, 1]), faces, 5)
+    with pytest.raises(ScarpError, match=r"^mesh: the mesh has zero surface area, so there is no surface to sample$"):
+        sample_mesh(np.array([[0.0, 0, 0], [1, 0, 0], [2, 0, 0]]), faces, 5)
+
+
+def test_pcd_writes_what_it_was_given(tmp_path):
+    for encoding in ("ascii", "binary", "binary_compressed"):
+        # pypcd4 stores a body that compression would not shrink as binary, so that one repeats.
+        points = np.random.default_rng(0).normal(size=(2 if encoding == "binary_compressed" else 20, 3))
+        points = np.tile(points, (10 if encoding == "binary_compressed" else 1, 1))
+        normals = points / np.linalg.norm(points, axis=1, keepdims=True)
+        path = tmp_path / f"{encoding}.pcd"
+        write_points(path, PointCloud(points, normals.astype(np.float64)), encoding=encoding, dtype="float64")
+        assert f"DATA {encoding}\n".encode() in path.read_bytes()
+        back = read_points(path)
+        assert back.points.dtype == np.float64
+        assert np.allclose(back.points, points, rtol=1e-7, atol=0) if encoding == "ascii" else \
+            np.array_equal(back.points, points)
+        assert back.normals.dtype == np.float32 and np.allclose(back.normals, normals, atol=1e-7)
+    write_points(tmp_path / "f.pcd", points)
+    single = read_points(tmp_path / "f.pcd")
+    assert single.points.dtype == np.float32 and b"DATA binary\n" in (tmp_path / "f.pcd").read_bytes()
+    from scarp.io.pcd import write_pcd
+    from scarp.io.ply import write_ply
+
+    with pytest.raises(ScarpError, match=r"^PCD has no encoding 'zip'; choose from binary, binary_compressed, ascii$"):
+        write_points(tmp_path / "g.pcd", points, encoding="zip")
+    with pytest.raises(ScarpError, match=r"^PCD encoding must be one of binary, binary_compressed, ascii, "
+                                         r"not 'zip'$"):
+        write_pcd(io.BytesIO(), PointCloud(points), encoding="zip")
+    with pytest.raises(ScarpError, match=r"^PLY encoding must be one of binary, binary_big_endian, ascii, "
+                                         r"not 'zip'$"):
+        write_ply(io.BytesIO(), PointCloud(points), encoding="zip")
+    assert not (tmp_path / "g.pcd").exists()
