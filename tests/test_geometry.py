@@ -107,3 +107,12 @@ def test_the_flipped_start_recovers_the_other_front():
     error = np.abs(wrong @ fix.T + move - full).max()
     assert error < 0.05 * np.abs(full - centre).max()
     assert np.abs(wrong @ plain[0].T + plain[1] - full).max() > 10 * error
+
+
+def test_the_default_scale_is_one(rng):
+    points, rotation, translation = rng.normal(size=(5, 3)), random_rotation(rng), rng.normal(size=3)
+    assert np.allclose(invert_pose(points, rotation, translation), (points - translation) @ rotation)
+    assert np.allclose(apply_pose(points, rotation, translation), points @ rotation.T + translation)
+    matrix = pose_matrix(rotation, translation)
+    assert np.allclose(matrix[:3, :3], rotation) and np.allclose(matrix[:3, 3], translation)
+    assert np.array_equal(matrix[3], [0, 0, 0, 1])

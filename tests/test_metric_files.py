@@ -118,8 +118,8 @@ def test_match_folders_pairs_by_relative_path_without_extension(tmp_path, rng):
     b = _folder(tmp_path / "b", ["one.xyz", "sub/two.ply", "only_b.ply", "sub/three.ply"], rng)
     (a / "notes.md").write_text("not a cloud")
     pairing = match_folders(a, b)
-    assert [(k, p.name, q.name) for k, p, q in pairing.pairs] == [("one", "one.ply", "one.xyz"),
-                                                                   ("sub/two", "two.pcd", "two.ply")]
+    found = [(k, p.name, q.name) for k, p, q in pairing.pairs]
+    assert found == [("one", "one.ply", "one.xyz"), ("sub/two", "two.pcd", "two.ply")]
     assert pairing.only_a == ["only_a"] and pairing.only_b == ["only_b", "sub/three"]
     with pytest.raises(ScarpError, match="not a folder"):
         match_folders(a / "one.ply", b)
@@ -232,8 +232,8 @@ def test_emd_files_names_its_inputs_and_samples_meshes_with_seed_0(tmp_path):
     trimesh.creation.icosphere(radius=1.5).export(tmp_path / "ball.obj")
     a, b = str(tmp_path / "box.obj"), str(tmp_path / "ball.obj")
     result = emd_files(a=a, b=b, sample=64)
-    assert (result["a"], result["b"], result["n"], result["definition"]) == (a, b, 64, "EMD = min over bijections "
-                                                                              "phi of mean_x ||x - phi(x)||")
+    assert (result["a"], result["b"], result["n"]) == (a, b, 64)
+    assert result["definition"] == "EMD = min over bijections phi of mean_x ||x - phi(x)||"
     assert result == emd_files(a=a, b=b, sample=64, seed=0) != emd_files(a=a, b=b, sample=64, seed=1)
     assert metrics_files(a=a, b=b, sample=64) == metrics_files(a=a, b=b, sample=64, seed=0)
     with pytest.raises(ScarpError, match=r"has 64 points and .* has 32; exact EMD needs equal sizes "

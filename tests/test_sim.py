@@ -140,7 +140,8 @@ def test_grasp_eval_sim_reports_success_rates(tmp_path, monkeypatch, observed_on
     from scarp.data.views import ViewConfig
     from scarp.grasp.evaluate import grasp_eval
 
-    synthesize(recipe=Recipe(category="can", n=40, seed=3, view=ViewConfig(n_partial=512, n_full=1024, pose="tabletop")),
+    view = ViewConfig(n_partial=512, n_full=1024, pose="tabletop")
+    synthesize(recipe=Recipe(category="can", n=40, seed=3, view=view),
                out=tmp_path / "can")
     monkeypatch.setenv("SCARP_CACHE", str(tmp_path / "cache"))
     summary = grasp_eval(data=tmp_path / "can", limit=2, sim=True)
@@ -158,7 +159,8 @@ def test_without_mujoco_or_coacd_the_error_says_what_to_install(monkeypatch):
     import scarp.grasp.sim as sim
 
     monkeypatch.setattr(importlib.util, "find_spec", lambda name: None)
-    with pytest.raises(ScarpError, match=r"^the grasp simulation needs CoACD; install it with pip install 'scarp\[sim\]'$"):
+    with pytest.raises(ScarpError, match=r"^the grasp simulation needs CoACD; install it with pip install "
+                                         r"'scarp\[sim\]'$"):
         sim.require()
     monkeypatch.setitem(sys.modules, "mujoco", None)
     with pytest.raises(ScarpError, match=r"needs MuJoCo .*pip install 'scarp\[sim\]'$"):

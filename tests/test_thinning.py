@@ -53,3 +53,11 @@ def test_invariant_to_rotating_moving_and_scaling_the_cloud(rng):
     moved_kept, moved_owner = even_thinning(0.01 * points @ rotation.T + [5.0, -3.0, 100.0], 256)
     np.testing.assert_array_equal(kept, moved_kept)
     assert (owner == moved_owner).mean() > 0.999     # ties at the radius may fall either way in float64
+
+
+def test_a_cloud_of_mostly_repeated_points_is_kept_whole(rng):
+    # More than half the points have a twin at distance 0, so the median spacing is 0 and no radius
+    # can be formed: nothing is thinned.
+    points = np.repeat(rng.normal(size=(40, 3)), 2, axis=0)
+    kept, owner = even_thinning(points, 10)
+    assert np.array_equal(kept, np.arange(80)) and np.array_equal(owner, np.arange(80))

@@ -11,9 +11,10 @@ missed); mutants not yet checked are counted apart.
 
 mutmut marks a mutant "suspicious" when pytest, run inside its forked worker, ends with a usage
 error instead of a verdict (seen here for mutants that make a fixture raise; the same tests in a
-fresh process fail as they should). ``--recheck`` runs each suspicious mutant's tests again in a
-fresh process, with the mutant switched on as mutmut does it, and records the verdict in
-``mutants/recheck.json``; until then, a suspicious mutant counts as missed.
+fresh process fail as they should), and a test that hangs in a forked worker would look like a
+timeout. ``--recheck`` runs each suspicious or timed-out mutant's tests again in a fresh process,
+with the mutant switched on as mutmut does it, and records the verdict in ``mutants/recheck.json``
+(a run over 300 s is a timeout); until then, a suspicious mutant counts as missed.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ CAUGHT = {"killed", "timeout", "segfault"}
 MISSED = {"survived", "no tests", "suspicious"}
 MUTANTS = Path("mutants")
 RECHECK = MUTANTS / "recheck.json"
+RECHECKED = {"suspicious", "timeout"}
 
 
 def results() -> dict[str, str]:
@@ -43,26 +45,39 @@ def results() -> dict[str, str]:
         if name:
             out[name] = status
     if RECHECK.exists():
-        out.update({k: v for k, v in json.loads(RECHECK.read_text()).items() if out.get(k) == "suspicious"})
+        out.update({k: v for k, v in json.loads(RECHECK.read_text()).items()
+                    if out.get(k) in RECHECKED | {"survived"}})
     return out
 
 
-def recheck(status: dict[str, str], workers: int) -> None:
-    """Run every suspicious mutant's tests in a fresh pytest process; 1 (a test failed) is caught."""
+def recheck(status: dict[str, str], workers: int, extra: list[str], survivors: str | None,
+            longest: float) -> None:
+    """Run every suspicious or timed-out mutant's tests in a fresh pytest process; 1 (a test failed)
+    is caught."""
     from concurrent.futures import ThreadPoolExecutor
 
-    tests = json.loads((MUTANTS / "mutmut-stats.json").read_text())["tests_by_mangled_function_name"]
+    stats = json.loads((MUTANTS / "mutmut-stats.json").read_text())
+    tests, seconds = stats["tests_by_mangled_function_name"], stats["duration_by_test"]
     verdicts = json.loads(RECHECK.read_text()) if RECHECK.exists() else {}
 
     def verdict(name: str) -> tuple[str, str]:
-        selected = sorted(tests.get(name.rsplit("__mutmut_", 1)[0], []))
+        selected = sorted(t for t in tests.get(name.rsplit("__mutmut_", 1)[0], []) if seconds.get(t, 0) <= longest)
+        selected += extra
         if not selected:
             return name, "no tests"
-        done = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *selected],
-                              cwd=MUTANTS, capture_output=True, env={**os.environ, "MUTANT_UNDER_TEST": name})
+        try:
+            done = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *selected],
+                                  cwd=MUTANTS, capture_output=True, timeout=300,
+                                  env={**os.environ, "MUTANT_UNDER_TEST": name})
+        except subprocess.TimeoutExpired:
+            return name, "timeout"
         return name, {0: "survived", 1: "killed"}.get(done.returncode, "suspicious")
 
-    todo = sorted(n for n, s in status.items() if s == "suspicious" and n not in verdicts)
+    # Suspicious first, then survivors of the package asked for, then timeouts (their tests are slow).
+    rank = {"suspicious": 0, "survived": 1, "timeout": 2}
+    todo = sorted((n for n, s in status.items() if n not in verdicts and (
+        s in RECHECKED or (survivors and s == "survived" and n.startswith(survivors)))),
+        key=lambda n: (rank[status[n]], n))
     with ThreadPoolExecutor(workers) as pool:
         for name, found in pool.map(verdict, todo):
             verdicts[name] = found
@@ -73,12 +88,19 @@ def recheck(status: dict[str, str], workers: int) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--survivors", action="store_true", help="also list every missed mutant")
-    parser.add_argument("--recheck", action="store_true", help="first rerun the suspicious mutants' tests")
+    parser.add_argument("--recheck", action="store_true", help="first rerun the suspicious and timed-out mutants' tests")
     parser.add_argument("--workers", type=int, default=2, help="pytest processes of --recheck at a time")
+    parser.add_argument("--extra", action="append", default=[],
+                        help="with --recheck, a test file to run beside each mutant's own tests (one written "
+                             "after mutmut's run; copy it into mutants/tests first)")
+    parser.add_argument("--survivors-of", help="with --recheck, also rerun the survivors whose names start so")
+    parser.add_argument("--longest", type=float, default=float("inf"),
+                        help="with --recheck, leave out tests that took longer than this many seconds in "
+                             "mutmut's clean run (a mutant only they would catch then counts as survived)")
     args = parser.parse_args()
     status = results()
     if args.recheck:
-        recheck(status, args.workers)
+        recheck(status, args.workers, args.extra, args.survivors_of, args.longest)
         status = results()
     print("| package | mutants | caught | survived | no test | suspicious | not checked | score |")
     print("|---|---|---|---|---|---|---|---|")

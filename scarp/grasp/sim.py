@@ -222,6 +222,7 @@ class GraspSimulator:
     """
 
     FAR = np.array([0.0, 0.0, 10.0])
+    """Where the hand rests in the model until a trial puts it at its grasp."""
 
     def __init__(self, pieces: list[np.ndarray], *, table: float | None = None, gripper: Gripper = PANDA,
                  config: SimConfig = SimConfig()):
