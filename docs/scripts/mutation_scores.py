@@ -5,16 +5,17 @@ Run from the repository root after ``mutmut run`` (its configuration is in pypro
     python docs/scripts/mutation_scores.py            # the table
     python docs/scripts/mutation_scores.py --survivors  # and each surviving mutant's name
 
-A mutant is caught when a test fails on it, it times out (an endless loop) or it crashes the test
-process; it is missed when it survives or no test runs its code. The score is caught / (caught +
-missed); mutants not yet checked are counted apart.
+A mutant is caught when a test fails on it, it crashes the test process, or its tests still run
+past 300 s in a fresh process (an endless loop); it is missed when it survives or no test runs its
+code. The score is caught / (caught + missed); mutants not yet checked are counted apart.
 
 mutmut marks a mutant "suspicious" when pytest, run inside its forked worker, ends with a usage
 error instead of a verdict (seen here for mutants that make a fixture raise; the same tests in a
 fresh process fail as they should), and a test that hangs in a forked worker would look like a
 timeout. ``--recheck`` runs each suspicious or timed-out mutant's tests again in a fresh process,
 with the mutant switched on as mutmut does it, and records the verdict in ``mutants/recheck.json``
-(a run over 300 s is a timeout); until then, a suspicious mutant counts as missed.
+(a run over 300 s is a timeout). Until then a suspicious or timed-out mutant counts as missed in
+the score, and is left out of the share "of those judged".
 """
 
 from __future__ import annotations
@@ -28,8 +29,9 @@ import sys
 from pathlib import Path
 
 PACKAGES = ("scarp.metrics", "scarp.io", "scarp.geometry")
-CAUGHT = {"killed", "timeout", "segfault"}
-MISSED = {"survived", "no tests", "suspicious"}
+CAUGHT = {"killed", "segfault", "timeout (rechecked)"}
+MISSED = {"survived", "no tests", "suspicious", "timeout"}
+UNJUDGED = {"suspicious", "timeout"}
 MUTANTS = Path("mutants")
 RECHECK = MUTANTS / "recheck.json"
 RECHECKED = {"suspicious", "timeout"}
@@ -70,7 +72,7 @@ def recheck(status: dict[str, str], workers: int, extra: list[str], survivors: s
                                   cwd=MUTANTS, capture_output=True, timeout=300,
                                   env={**os.environ, "MUTANT_UNDER_TEST": name})
         except subprocess.TimeoutExpired:
-            return name, "timeout"
+            return name, "timeout (rechecked)"
         return name, {0: "survived", 1: "killed"}.get(done.returncode, "suspicious")
 
     # Suspicious first, then survivors of the package asked for, then timeouts (their tests are slow).
@@ -102,15 +104,19 @@ def main() -> None:
     if args.recheck:
         recheck(status, args.workers, args.extra, args.survivors_of, args.longest)
         status = results()
-    print("| package | mutants | caught | survived | no test | suspicious | not checked | score |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| package | mutants | caught | survived | no test | suspicious or timed out, not rechecked | not checked "
+          "| score | of those judged |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for package in PACKAGES:
         counts = collections.Counter(s for name, s in status.items() if name.startswith(package + "."))
         caught = sum(counts[s] for s in CAUGHT)
         missed = sum(counts[s] for s in MISSED)
         score = f"{100 * caught / (caught + missed):.1f} %" if caught + missed else "-"
+        unjudged = sum(counts[s] for s in UNJUDGED)
+        judged = caught + missed - unjudged
+        judged = f"{100 * caught / judged:.1f} %" if judged else "-"
         print(f"| `{package}` | {sum(counts.values())} | {caught} | {counts['survived']} | {counts['no tests']} | "
-              f"{counts['suspicious']} | {counts['not checked']} | {score} |")
+              f"{unjudged} | {counts['not checked']} | {score} | {judged} |")
     if args.survivors:
         for name, s in sorted(status.items()):
             if s in MISSED:
