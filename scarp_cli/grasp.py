@@ -111,9 +111,10 @@ def grasp_eval_command(
         for row in rows:
             print(json.dumps({"category": row["category"], **{m: row[m] for m in METHODS}}))
         return
-    held = [f"success_{top}" for top in TOP] if sim else []
-    print("category\t" + "\t".join(f"{m} GE\t{m} C\t{m} I" + "".join(f"\t{m} held@{top}" for top in TOP[:len(held)])
+    tops = TOP if sim else ()
+    print("category\t" + "\t".join(f"{m} GE\t{m} C\t{m} I" + "".join(f"\t{m} held@{top}" for top in tops)
                                     for m in METHODS))
     for row in rows:
         print(row["category"] + "".join(f"\t{100 * row[m]['ge']:.1f}%\t{row[m]['c']:.2f}\t{row[m]['i']:.2f}"
-                                        + "".join(f"\t{100 * row[m][key]:.1f}%" for key in held) for m in METHODS))
+                                        + "".join(f"\t{100 * row[m][f'success_{top}']:.1f}%" for top in tops)
+                                        for m in METHODS))

@@ -238,16 +238,16 @@ class GraspSimulator:
     def _xml(self, pieces: list[np.ndarray]) -> str:
         g, c = self.gripper, self.config
         mass, centre, inertia = _inertia(pieces, c.density)
+        # Each finger travels half the opening, from open (0) to touching the other (the joint's range).
         half, t, w, f = g.max_opening / 2, g.finger_thickness / 2, g.finger_width / 2, g.finger_length / 2
         px, py, pz = (s / 2 for s in g.palm)
-        travel = g.max_opening / 2
         meshes = "\n".join(f'<mesh name="piece{k}" vertex="{_numbers(p)}"/>' for k, p in enumerate(pieces))
         geoms = "\n".join(f'<geom name="piece{k}" type="mesh" mesh="piece{k}"/>' for k in range(len(pieces)))
         full = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]]
         table = (f'<geom name="table" type="plane" size="2 2 0.01" pos="0 0 {self.table:.9g}"/>'
                  if self.table is not None else "")
         finger = (f'<inertial pos="0 0 {-f:.9g}" mass="0.05" diaginertia="1e-5 1e-5 1e-5"/>'
-                  f'<joint name="{{0}}" type="slide" axis="{{1}} 0 0" range="0 {travel:.9g}" damping="300"/>'
+                  f'<joint name="{{0}}" type="slide" axis="{{1}} 0 0" range="0 {half:.9g}" damping="300"/>'
                   f'<geom name="{{0}}" type="box" size="{t:.9g} {w:.9g} {f:.9g}" pos="{{2}} 0 {-f:.9g}"/>')
         return f"""<mujoco model="grasp">
 <compiler inertiafromgeom="false"/>
@@ -273,8 +273,8 @@ class GraspSimulator:
 <equality><weld body1="hand" body2="target" solref="0.01 1"/></equality>
 <contact><exclude body1="left" body2="right"/></contact>
 <actuator>
-<position name="left" joint="left" kp="3000" ctrlrange="0 {travel:.9g}" forcerange="{-c.force} {c.force}"/>
-<position name="right" joint="right" kp="3000" ctrlrange="0 {travel:.9g}" forcerange="{-c.force} {c.force}"/>
+<position name="left" joint="left" kp="3000" ctrlrange="0 {half:.9g}" forcerange="{-c.force} {c.force}"/>
+<position name="right" joint="right" kp="3000" ctrlrange="0 {half:.9g}" forcerange="{-c.force} {c.force}"/>
 </actuator>
 </mujoco>"""
 
