@@ -116,3 +116,105 @@ def test_the_default_scale_is_one(rng):
     matrix = pose_matrix(rotation, translation)
     assert np.allclose(matrix[:3, :3], rotation) and np.allclose(matrix[:3, 3], translation)
     assert np.array_equal(matrix[3], [0, 0, 0, 1])
+
+
+def _naive_icp_with_stop(source, target, max_distance, iterations, tolerance):
+    """Reference ICP with the early stop: brute-force pairs; stop when fewer than three pairs are in
+    reach, or when the mean pair distance improved by at most ``tolerance`` of the one before."""
+    rotation, translation, errors = np.eye(3), np.zeros(3), []
+    for _ in range(iterations):
+        moved = source @ rotation.T + translation
+        distance = np.linalg.norm(moved[:, None] - target[None], axis=-1)
+        nearest = distance.argmin(axis=1)
+        near = distance[np.arange(len(source)), nearest]
+        keep = near <= max_distance
+        if keep.sum() < 3:
+            break
+        errors.append(near[keep].mean())
+        if len(errors) > 1 and errors[-2] - errors[-1] <= tolerance * errors[-2]:
+            break
+        a, b = source[keep], target[nearest[keep]]
+        a0, b0 = a - a.mean(axis=0), b - b.mean(axis=0)
+        u, _, vt = np.linalg.svd(b0.T @ a0)
+        rotation = u @ np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))]) @ vt
+        translation = b.mean(axis=0) - a.mean(axis=0) @ rotation.T
+    return rotation, translation, len(errors)
+
+
+def test_icp_stops_where_the_improvement_falls_below_the_tolerance():
+    from scipy.spatial.transform import Rotation
+
+    from scarp.geometry import icp
+
+    rng = np.random.default_rng(5)
+    target = rng.uniform(-1, 1, size=(300, 3)) * [1.0, 0.7, 0.4]
+    truth = Rotation.from_rotvec([0.5, -0.3, 0.4]).as_matrix()
+    source = (target[:200] - [0.2, 0.0, -0.1]) @ truth
+    steps = set()
+    for tolerance in (0.0, 0.015, 0.03, 0.045, 0.06):
+        rotation, translation = icp(source, target, max_distance=0.8, iterations=40, tolerance=tolerance)
+        expected, shift, count = _naive_icp_with_stop(source, target, 0.8, 40, tolerance)
+        np.testing.assert_allclose(rotation, expected, atol=1e-9)
+        np.testing.assert_allclose(translation, shift, atol=1e-9)
+        steps.add(count)
+    # The tolerances stop it after different numbers of steps, so each one is a different check.
+    assert len(steps) >= 4
+
+
+def test_icp_needs_three_pairs_in_reach():
+    from scarp.geometry import icp
+
+    # Three source points each a small step from a target point, and the rest out of reach.
+    target = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [20, 20, 20]])
+    shift = np.array([0.01, -0.02, 0.005])
+    source = np.vstack([target[:3] - shift, [[-30.0, 0, 0]]])
+    rotation, translation = icp(source, target, max_distance=0.1)
+    np.testing.assert_allclose(source[:3] @ rotation.T + translation, target[:3], atol=1e-9)
+    rotation, translation = icp(source[1:], target, max_distance=0.1)
+    assert np.array_equal(rotation, np.eye(3)) and np.array_equal(translation, np.zeros(3))
+
+
+def test_icp_runs_thirty_steps_by_default():
+    from scipy.spatial.transform import Rotation
+
+    from scarp.geometry import icp
+
+    # Far from the answer, ICP still improves at every step past 30, so the cap on steps decides.
+    rng = np.random.default_rng(1)
+    target = rng.uniform(-1, 1, size=(300, 3)) * [1.0, 0.7, 0.4]
+    source = (target[:200] - [0.3, 0.0, -0.1]) @ Rotation.from_rotvec([0.8, -0.5, 0.6]).as_matrix()
+    _, translation = icp(source, target, max_distance=0.8, tolerance=0.0)
+    for iterations, same in ((30, True), (29, False), (31, False)):
+        other = icp(source, target, max_distance=0.8, iterations=iterations, tolerance=0.0)
+        assert np.allclose(other[1], translation, atol=1e-12, rtol=0) == same
+
+
+def test_align_to_observed_does_not_depend_on_units():
+    from scipy.spatial.transform import Rotation
+
+    from scarp.geometry import align_to_observed
+
+    rng = np.random.default_rng(7)
+    surface = rng.normal(size=(400, 3)) * [1.0, 0.6, 0.3]
+    # A blob beside the completion, out of reach (half the RMS radius) of every observed point: were
+    # the reach measured in other units, the blob would pull the fit off, or no pair would remain.
+    blob = rng.normal(size=(300, 3)) * 0.05 + [3.5, 0.0, 0.0]
+    error = Rotation.from_rotvec([0.0, 0.05, -0.04]).as_matrix()
+    completion = np.vstack([surface, blob]) @ error.T + [0.03, 0.0, -0.02]
+    observed = surface[:150]
+    for scale in (1e-3, 1.0, 40.0):
+        fix, shift = align_to_observed(scale * completion, scale * observed, iterations=60)
+        np.testing.assert_allclose((scale * completion[:400]) @ fix.T + shift, scale * surface,
+                                   atol=1e-6 * scale)
+
+
+def test_align_to_observed_keeps_the_unturned_start_when_both_explain_equally():
+    from scarp.geometry import align_to_observed
+
+    # A shape unchanged by the half turn about z: both starts fit as well, and the prediction stands.
+    rng = np.random.default_rng(8)
+    half = rng.normal(size=(200, 3)) * [1.0, 0.5, 0.3]
+    completion = np.vstack([half, half * [-1, -1, 1]])
+    fix, shift = align_to_observed(completion, completion[:150], flip=(np.array([0.0, 0, 1]), np.zeros(3)))
+    np.testing.assert_allclose(fix, np.eye(3), atol=1e-9)
+    np.testing.assert_allclose(shift, np.zeros(3), atol=1e-9)

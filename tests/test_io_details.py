@@ -182,3 +182,73 @@ def test_pcd_writes_what_it_was_given(tmp_path):
                                          r"not 'zip'$"):
         write_ply(io.BytesIO(), PointCloud(points), encoding="zip")
     assert not (tmp_path / "g.pcd").exists()
+
+
+def test_an_npz_archive_named_npy_is_refused_by_name(tmp_path):
+    buffer = io.BytesIO()
+    np.savez(buffer, points=TRIANGLE)
+    path = tmp_path / "cloud.npy"
+    path.write_bytes(buffer.getvalue())
+    with pytest.raises(ScarpError, match=r"^.*cloud\.npy: expected one array in the \.npy file$"):
+        read_points(path)
+
+
+def test_csv_tables_end_lines_with_a_bare_newline(tmp_path):
+    from scarp.io.tables import write_table
+
+    write_table(tmp_path / "t.csv", [{"a": 1, "b": 2}, {"a": 3}])
+    assert (tmp_path / "t.csv").read_bytes() == b"a,b\n1,2\n3,\n"
+
+
+@pytest.mark.parametrize("make", ["missing", "folder", "empty"])
+def test_read_mesh_names_the_file_it_cannot_read(tmp_path, make):
+    path = tmp_path / "part.obj"
+    if make == "folder":
+        path.mkdir()
+    elif make == "empty":
+        path.write_bytes(b"")
+    with pytest.raises(ScarpError, match=rf"^{path}: "):
+        read_mesh(path)
+
+
+def _text(tmp_path, name, content):
+    path = tmp_path / name
+    path.write_bytes(content)
+    return path
+
+
+@pytest.mark.filterwarnings("ignore:loadtxt")
+@pytest.mark.parametrize("content,message", [
+    (b"\xff\xfe1 2 3\n", "not a text file (it is not valid UTF-8)"),
+    (b"\n  \n\t\n", "holds zero points"),
+    (b"x y z\n", "holds zero points"),
+    (b"1 2\n3 4\n", "rows have 2 column(s); x, y and z are needed"),
+    (b"x y z\n1 2 3 4\n", "the header names 3 columns but rows have 4"),
+    (b"x a b\n1 2 3\n", "the header names no x, y and z columns"),
+], ids=["not-utf8", "blank", "header-only", "two-columns", "header-too-short", "no-xyz"])
+def test_text_messages_name_the_file(tmp_path, content, message):
+    path = _text(tmp_path, "cloud.xyz", content)
+    with pytest.raises(ScarpError, match=f"^{path}: " + message.replace("(", r"\(").replace(")", r"\)") + "$"):
+        read_points(path)
+
+
+def test_text_headers_pick_columns_by_name(tmp_path):
+    # A '#' header after blank lines, names in any case and order, and colours clipped to 0–255.
+    content = b"\n\n# Z, R, X, G, NZ, Y, B, NX, NY\n" + b"3, 300, 1, 7, 1, 2, -4, 0, 0\n" + b"6, 1, 4, 2, 0, 5, 3, 0, 1\n"
+    cloud = read_points(_text(tmp_path, "cloud.csv", content))
+    np.testing.assert_array_equal(cloud.points, [[1, 2, 3], [4, 5, 6]])
+    np.testing.assert_array_equal(cloud.colors, [[255, 7, 0], [1, 2, 3]])
+    assert cloud.colors.dtype == np.uint8
+    np.testing.assert_array_equal(cloud.normals, [[0, 0, 1], [0, 1, 0]])
+    assert cloud.normals.dtype == np.float32
+    # Without a header the first three columns are x, y, z; a first line of numbers is data.
+    plain = read_points(_text(tmp_path, "plain.xyz", b"1 2 3 9 9\n4 5 6 9 9\n"))
+    np.testing.assert_array_equal(plain.points, [[1, 2, 3], [4, 5, 6]])
+    assert plain.normals is None and plain.colors is None
+    # Names without an x are no header: the line is parsed as numbers and refused.
+    with pytest.raises(ScarpError, match="cannot parse numbers"):
+        read_points(_text(tmp_path, "names.xyz", b"a b c\n1 2 3\n"))
+    # Colours as r g b; normals need all three names.
+    short = read_points(_text(tmp_path, "short.txt", b"x y z r g b nx ny\n0 0 0 4 5 6 1 0\n"))
+    np.testing.assert_array_equal(short.colors, [[4, 5, 6]])
+    assert short.normals is None

@@ -35,7 +35,8 @@ def test_nearest_against_brute_force(rng):
     assert np.array_equal(index, full.argmin(axis=1))
 
 
-@pytest.mark.parametrize("l1, one_sided", itertools.product([False, True], repeat=2))
+# A list, not the generator itself: pytest would use a generator up on the first collection.
+@pytest.mark.parametrize("l1, one_sided", list(itertools.product([False, True], repeat=2)))
 def test_chamfer_files_against_naive(pair, l1, one_sided):
     a, b, x, y = pair
     xy, yx = _naive_nn(x, y), _naive_nn(y, x)
@@ -252,3 +253,69 @@ def test_match_folders_skips_folders_with_a_cloud_suffix(tmp_path, rng):
     (a / "dir.ply").mkdir()
     (a / "noext").write_bytes(b"1 2 3\n")
     assert [k for k, _, _ in match_folders(a, b).pairs] == ["p"] and match_folders(a, b).only_a == []
+
+
+@pytest.fixture
+def equal_pair(tmp_path, rng, monkeypatch):
+    """Two clouds of 30 points: the first arrives on stdin as .xyz text (its format given, as a
+    pipe needs), the second is a file."""
+    import io
+    import sys
+
+    x, y = rng.normal(size=(30, 3)), rng.normal(size=(30, 3)) + 0.2
+    write_points(tmp_path / "a.xyz", x, dtype="float64")
+    write_points(tmp_path / "b.xyz", y, dtype="float64")
+    data = (tmp_path / "a.xyz").read_bytes()
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(data)))
+    return "-", str(tmp_path / "b.xyz"), x, y
+
+
+def test_emd_files_approximates_only_when_asked(equal_pair, monkeypatch):
+    import io
+    import sys
+
+    a, b, x, y = equal_pair
+    data = sys.stdin.buffer.getvalue()
+    exact = emd_files(a=a, b=b, format="xyz")
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(data)))
+    approx = emd_files(a=a, b=b, format="xyz", approximate=True)
+    assert exact["exact"] is True and approx["exact"] is False
+    assert approx["lower"] > 0 and approx["lower"] <= exact["emd"] <= approx["upper"]
+    assert approx["definition"] != exact["definition"]
+
+
+@pytest.mark.parametrize("run", ["emd", "metrics"])
+def test_metrics_and_emd_files_read_stdin_in_the_format_given(equal_pair, run):
+    a, b, x, y = equal_pair
+    if run == "emd":
+        assert emd_files(a=a, b=b, format="xyz")["n"] == 30
+    else:
+        values = metrics_files(a=a, b=b, format="xyz", emd="skip")
+        assert values["emd"] is None
+        assert values["cd_l1"] == pytest.approx((_naive_nn(x, y).mean() + _naive_nn(y, x).mean()) / 2)
+
+
+def test_metrics_files_passes_the_emd_mode_on(pair):
+    a, b, x, y = pair
+    assert metrics_files(a=a, b=a, emd="skip")["emd"] is None
+    same = metrics_files(a=a, b=a, emd="exact")
+    assert same["emd_exact"] is True and same["emd"] == pytest.approx(0, abs=1e-12)
+    assert metrics_files(a=a, b=a, emd="approx")["emd_exact"] is False
+
+
+def test_metrics_files_names_the_emd_modes():
+    with pytest.raises(ScarpError, match=r"^emd must be one of auto, exact, approx, skip, not 'fast'$"):
+        metrics_files(a="a.xyz", b="b.xyz", emd="fast")
+
+
+def test_dcd_default_temperature_is_a_thousand(rng):
+    from scarp.metrics import density_aware_chamfer
+    from scarp.metrics.chamfer import dcd_from
+    from scarp.metrics.neighbours import Neighbours
+
+    # At this scale alpha d² is near 1, so a temperature of 1,001 would move the value by ~1e-4.
+    x, y = 0.03 * rng.normal(size=(50, 3)), 0.03 * rng.normal(size=(40, 3))
+    expected = density_aware_chamfer(x, y, alpha=1000.0, n_lambda=1.0)
+    assert density_aware_chamfer(x, y) == expected
+    assert dcd_from(Neighbours.between(x, y)) == expected
+    assert abs(density_aware_chamfer(x, y, alpha=1001.0) - expected) > 1e-6

@@ -208,3 +208,27 @@ def test_emd_lower_bound_is_a_real_bound_not_zero(rng):
     lower = emd_lower_bound(x, y)
     assert lower <= exact + 1e-12
     assert lower > 0.8 * exact
+
+
+def test_fscore_counts_exactly_tau_as_a_miss_in_each_direction():
+    # One pair 0.5 apart (exact in binary) and one pair that coincides: P = R = 1/2 at tau = 0.5;
+    # counting the pair at tau as a hit in either direction alone would give 2/3.
+    x = np.array([[0.0, 0, 0], [5.0, 0, 0]])
+    y = np.array([[0.5, 0, 0], [5.0, 0, 0]])
+    assert fscore(x, y, threshold=0.5) == 0.5
+    assert fscore(x[:1], y, threshold=0.5) == 0.0
+
+
+def test_the_defaults_of_the_metrics_from_neighbours(rng):
+    from scarp.metrics.chamfer import dcd_from, fscore_from, hausdorff_from
+    from scarp.metrics.neighbours import Neighbours
+
+    # Distances spread over 0–0.1, so that a tau of 0.01 splits them; y reaches further than x.
+    x = 0.02 * rng.normal(size=(60, 3))
+    y = np.vstack([0.02 * rng.normal(size=(40, 3)), [[0.3, 0, 0]]])
+    nb = Neighbours.between(x, y)
+    assert fscore_from(nb) == fscore_from(nb, threshold=0.01) != fscore_from(nb, threshold=1.01)
+    assert fscore(x, y) == fscore_from(nb, threshold=0.01)
+    assert hausdorff_from(nb) == hausdorff_from(nb, one_sided=False) > hausdorff_from(nb, one_sided=True)
+    assert hausdorff_distance(x, y) == hausdorff_from(nb, one_sided=False)
+    assert dcd_from(nb) == dcd_from(nb, alpha=1000.0, n_lambda=1.0) != dcd_from(nb, n_lambda=2.0)

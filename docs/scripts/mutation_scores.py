@@ -7,15 +7,17 @@ Run from the repository root after ``mutmut run`` (its configuration is in pypro
 
 A mutant is caught when a test fails on it, it crashes the test process, or its tests still run
 past 300 s in a fresh process (an endless loop); it is missed when it survives or no test runs its
-code. The score is caught / (caught + missed); mutants not yet checked are counted apart.
+code. An *equivalent* mutant computes what the code does (``workers=`` changed in a KD-tree query,
+``"utf-8"`` spelt ``"UTF-8"``): no test can catch it. Each one is named, with why, in
+``docs/scripts/equivalent_mutants.tsv``. The score is caught / (caught + missed − equivalent), the
+usual definition; mutants not yet checked are counted apart.
 
 mutmut marks a mutant "suspicious" when pytest, run inside its forked worker, ends with a usage
 error instead of a verdict (seen here for mutants that make a fixture raise; the same tests in a
 fresh process fail as they should), and a test that hangs in a forked worker would look like a
 timeout. ``--recheck`` runs each suspicious or timed-out mutant's tests again in a fresh process,
 with the mutant switched on as mutmut does it, and records the verdict in ``mutants/recheck.json``
-(a run over 300 s is a timeout). Until then a suspicious or timed-out mutant counts as missed in
-the score, and is left out of the share "of those judged".
+(a run over 300 s is a timeout). Until then a suspicious or timed-out mutant counts as missed.
 """
 
 from __future__ import annotations
@@ -35,6 +37,14 @@ UNJUDGED = {"suspicious", "timeout"}
 MUTANTS = Path("mutants")
 RECHECK = MUTANTS / "recheck.json"
 RECHECKED = {"suspicious", "timeout"}
+EQUIVALENT = Path(__file__).with_name("equivalent_mutants.tsv")
+
+
+def equivalents() -> dict[str, str]:
+    """mutant name -> why it computes what the code does, from ``equivalent_mutants.tsv``."""
+    rows = (line.split("\t", 1) for line in EQUIVALENT.read_text().splitlines()
+            if line.strip() and not line.startswith("#"))
+    return {name.strip(): why.strip() for name, why in rows}
 
 
 def results() -> dict[str, str]:
@@ -52,7 +62,7 @@ def results() -> dict[str, str]:
     return out
 
 
-def recheck(status: dict[str, str], workers: int, extra: list[str], survivors: str | None,
+def recheck(status: dict[str, str], workers: int, extra: list[str], survivors: tuple[str, ...],
             longest: float) -> None:
     """Run every suspicious or timed-out mutant's tests in a fresh pytest process; 1 (a test failed)
     is caught."""
@@ -95,31 +105,37 @@ def main() -> None:
     parser.add_argument("--extra", action="append", default=[],
                         help="with --recheck, a test file to run beside each mutant's own tests (one written "
                              "after mutmut's run; copy it into mutants/tests first)")
-    parser.add_argument("--survivors-of", help="with --recheck, also rerun the survivors whose names start so")
+    parser.add_argument("--survivors-of", action="append", default=[],
+                        help="with --recheck, also rerun the survivors whose names start so (repeatable)")
     parser.add_argument("--longest", type=float, default=float("inf"),
                         help="with --recheck, leave out tests that took longer than this many seconds in "
                              "mutmut's clean run (a mutant only they would catch then counts as survived)")
     args = parser.parse_args()
     status = results()
     if args.recheck:
-        recheck(status, args.workers, args.extra, args.survivors_of, args.longest)
+        recheck(status, args.workers, args.extra, tuple(args.survivors_of), args.longest)
         status = results()
-    print("| package | mutants | caught | survived | no test | suspicious or timed out, not rechecked | not checked "
-          "| score | of those judged |")
+    same = equivalents()
+    stale = sorted(name for name in same if status.get(name) not in MISSED)
+    if stale:
+        print(f"{EQUIVALENT.name} names {len(stale)} mutants that are caught or gone, e.g. {stale[0]}",
+              file=sys.stderr)
+    print("| package | mutants | caught | equivalent | survived | no test | suspicious or timed out, "
+          "not rechecked | not checked | score |")
     print("|---|---|---|---|---|---|---|---|---|")
     for package in PACKAGES:
-        counts = collections.Counter(s for name, s in status.items() if name.startswith(package + "."))
+        mine = {name: s for name, s in status.items() if name.startswith(package + ".")}
+        counts = collections.Counter(s for name, s in mine.items() if name not in same or s not in MISSED)
+        equivalent = sum(1 for name, s in mine.items() if name in same and s in MISSED)
         caught = sum(counts[s] for s in CAUGHT)
         missed = sum(counts[s] for s in MISSED)
         score = f"{100 * caught / (caught + missed):.1f} %" if caught + missed else "-"
         unjudged = sum(counts[s] for s in UNJUDGED)
-        judged = caught + missed - unjudged
-        judged = f"{100 * caught / judged:.1f} %" if judged else "-"
-        print(f"| `{package}` | {sum(counts.values())} | {caught} | {counts['survived']} | {counts['no tests']} | "
-              f"{unjudged} | {counts['not checked']} | {score} | {judged} |")
+        print(f"| `{package}` | {len(mine)} | {caught} | {equivalent} | {counts['survived']} | "
+              f"{counts['no tests']} | {unjudged} | {counts['not checked']} | {score} |")
     if args.survivors:
         for name, s in sorted(status.items()):
-            if s in MISSED:
+            if s in MISSED and name not in same:
                 print(f"{s}\t{name}")
 
 
