@@ -2,9 +2,9 @@
 against a yardstick measured in the same run:
 
 * cold start: ``scarp complete one.ply``, whole process, against ``python -c "import torch"``;
-* warm call: ``Completer.complete`` of the README's example (``Completer.from_pretrained("mug")``)
-  against the network alone on the same prepared input, and against the same call with the pose
-  branch on e3nn's layers (the network as trained, before its plain export);
+* warm call: ``Completer.complete`` of the README's example (``Completer.from_pretrained("mug")``,
+  the numpy runtime) against the network alone on the same prepared input, and against the same
+  call on the torch network, with the plain pose layers and with e3nn's (the network as trained);
 * batch: ``scarp complete FOLDER --category auto`` against ``--category mug`` on the same folder
   of copies of the example.
 
@@ -45,28 +45,30 @@ def cold_start(repeat: int, folder: Path) -> None:
 
 def warm_call(repeat: int) -> None:
     import numpy as np
-    import torch
 
     from scarp import Completer
     from scarp.inference.completer import prepare_input
-    from scarp.inference.weights import fit_state, read_weights
+    from scarp.inference.weights import fit_state, read_pose_constants, read_weights, weights_folder
     from scarp.io import read_points
     from scarp.model import Scarp
 
     points = read_points(EXAMPLE).points
     completer = Completer.from_pretrained("mug")
-    prepared = prepare_input(points, size=completer.model.config.input_points, view_points=completer.view_points)
-    inputs = torch.from_numpy(prepared.local[None].astype(np.float32))
-    with torch.no_grad():
-        network = median_call(lambda: completer.model(inputs), repeat)
+    config = completer.model.config
+    prepared = prepare_input(points, size=config.input_points, view_points=completer.view_points)
+    inputs = prepared.local[None].astype(np.float32)
+    network = median_call(lambda: completer.model(inputs), repeat)
     whole = median_call(lambda: completer.complete(points), repeat)
-    reference = Scarp(completer.model.config)
-    reference.load_state_dict(fit_state(reference, read_weights(completer.card["path"])))
-    on_e3nn = Completer(reference, "mug", completer.card)
-    e3nn_call = median_call(lambda: on_e3nn.complete(points), repeat)
-    print(f"warm call: Completer.complete {whole * 1e3:.1f} ms; network alone {network * 1e3:.1f} ms; "
-          f"ratio {whole / network:.2f} (bar 2); the call on e3nn's layers {e3nn_call * 1e3:.1f} ms "
-          f"({e3nn_call / whole:.2f}x)")
+    others = {}
+    for name, constants in (("torch, plain pose layers", read_pose_constants(weights_folder(), config)),
+                            ("torch, e3nn's layers", None)):
+        model = Scarp(config, constants)
+        model.load_state_dict(fit_state(model, read_weights(completer.card["path"])))
+        runner = Completer(model, "mug", completer.card)
+        others[name] = median_call(lambda: runner.complete(points), repeat)
+    print(f"warm call: Completer.complete {whole * 1e3:.1f} ms; network alone (numpy) {network * 1e3:.1f} ms; "
+          f"ratio {whole / network:.2f} (bar 2); the call on "
+          + "; ".join(f"{name} {t * 1e3:.1f} ms ({t / whole:.2f}x)" for name, t in others.items()))
 
 
 def batch(files: int, folder: Path) -> None:

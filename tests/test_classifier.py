@@ -9,7 +9,8 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("e3nn")
 
 from conftest import run_scarp  # noqa: E402
-from scarp.model.classifier import CategoryClassifier, ClassifierConfig, invariant_features  # noqa: E402
+from scarp.model.classifier import CategoryClassifier, invariant_features  # noqa: E402
+from scarp.model.config import ClassifierConfig  # noqa: E402
 
 
 def _similarity(rng):
@@ -156,7 +157,7 @@ def test_auto_completion_is_the_chosen_models_own(weights):
     assert len(auto.complete([x, x[::-1]])) == 2
 
 
-def test_categories_share_one_network_and_keep_their_own_weights(weights):
+def test_each_category_runs_its_own_weights_loaded_once(weights):
     from scarp import Completer
 
     auto = _auto(weights)
@@ -164,13 +165,10 @@ def test_categories_share_one_network_and_keep_their_own_weights(weights):
     for category in ("mug", "bowl"):
         own = Completer.load(weights / f"{category}.json").complete(x)
         other = Completer.load(weights / f"{({'mug', 'bowl'} - {category}).pop()}.json").complete(x)
-        # float32 kernels may sum in another order in the shared network; another model's weights
-        # give a completion further off by orders of magnitude.
-        shared = auto.model(category).complete(x).points
-        np.testing.assert_allclose(shared, own.points, atol=1e-7)
-        assert np.abs(shared - other.points).max() > 1e-5
-    assert auto.model("mug").model is auto.model("bowl").model
-    assert auto.model("bowl").weights is not None
+        mine = auto.model(category).complete(x).points
+        np.testing.assert_allclose(mine, own.points, atol=1e-9)
+        assert np.abs(mine - other.points).max() > 1e-5
+        assert auto.model(category) is auto.model(category)
 
 
 def test_pose_json_reports_category_and_probability(weights, tmp_path, monkeypatch):

@@ -57,3 +57,12 @@ def test_point_cloud_utils_matches(pair):
     pcu = pytest.importorskip("point_cloud_utils")
     x, y = pair
     assert chamfer_as(x, y, "point-cloud-utils") == pytest.approx(pcu.chamfer_distance(x, y), rel=1e-6)
+
+
+def test_an_unknown_convention_names_the_known_ones(rng):
+    from scarp.errors import ScarpError
+    from scarp.metrics.conventions import chamfer_as
+
+    with pytest.raises(ScarpError, match=r"^unknown convention 'torch'; choose from pytorch3d, kaolin, "
+                                         r"point-cloud-utils, open3d, pdal$"):
+        chamfer_as(rng.normal(size=(4, 3)), rng.normal(size=(4, 3)), "torch")

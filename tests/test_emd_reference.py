@@ -122,3 +122,25 @@ def test_exact_emd_above_the_limit_says_what_it_would_need(monkeypatch, rng):
     with pytest.raises(ScarpError, match=r"^exact EMD needs clouds of equal size, got 5 and 6 points; "
                                          r"resample one of them \(e\.g\. --sample N for meshes\)$"):
         emd.earth_movers_distance(small, rng.normal(size=(6, 3)))
+
+
+def test_ties_are_split_in_their_order(rng):
+    # Coordinates on a small grid tie often: the halves are those of a stable sort. Leaf matchings
+    # of tied costs may differ, so the values are compared, not the bijections.
+    for seed in range(4):
+        grid = np.random.default_rng(seed)
+        x = grid.integers(0, 3, (40, 3)).astype(float) * [3.0, 1.0, 0.3]
+        y = grid.integers(0, 3, (40, 3)).astype(float)
+        value = emd.earth_movers_distance(x, y, approximate=True, leaf_size=3).value
+        expected = _naive_bisection(x, y, 3)
+        assert value == pytest.approx(np.linalg.norm(x - y[expected], axis=1).mean(), rel=1e-12)
+
+
+def test_the_lower_bound_draws_64_directions_by_default(rng):
+    # The diagonal clouds of the test above, where the sliced term decides, and a seed (found by
+    # search) whose 65th direction would raise the bound.
+    line = np.ones(3) / np.sqrt(3)
+    x = rng.uniform(0, 1, size=(300, 1)) * line
+    y = (1 - np.cos(np.pi * rng.uniform(0, 1, size=(300, 1)))) / 2 * line
+    assert _naive_lower_bound(x, y, 64, 3) != _naive_lower_bound(x, y, 65, 3)
+    assert emd.emd_lower_bound(x, y, seed=3) == pytest.approx(_naive_lower_bound(x, y, 64, 3), rel=1e-12)

@@ -218,3 +218,10 @@ def test_align_to_observed_keeps_the_unturned_start_when_both_explain_equally():
     fix, shift = align_to_observed(completion, completion[:150], flip=(np.array([0.0, 0, 1]), np.zeros(3)))
     np.testing.assert_allclose(fix, np.eye(3), atol=1e-9)
     np.testing.assert_allclose(shift, np.zeros(3), atol=1e-9)
+
+
+def test_random_rotation_draws_from_the_generator_it_is_given():
+    first = random_rotation(np.random.default_rng(11))
+    assert np.array_equal(first, random_rotation(np.random.default_rng(11)))
+    assert not np.allclose(first, random_rotation(np.random.default_rng(12)))
+

@@ -252,3 +252,110 @@ def test_text_headers_pick_columns_by_name(tmp_path):
     short = read_points(_text(tmp_path, "short.txt", b"x y z r g b nx ny\n0 0 0 4 5 6 1 0\n"))
     np.testing.assert_array_equal(short.colors, [[4, 5, 6]])
     assert short.normals is None
+
+
+def test_sample_mesh_draws_with_seed_0_by_default():
+    square = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
+    faces = np.array([[0, 1, 2], [0, 2, 3]])
+    default = sample_mesh(square, faces, 50)
+    assert np.array_equal(default, sample_mesh(square, faces, 50, seed=0))
+    assert not np.array_equal(default, sample_mesh(square, faces, 50, seed=1))
+
+
+def _stdout(monkeypatch):
+    """A stand-in stdout whose bytes the test can read back."""
+    import sys
+
+    stream = io.TextIOWrapper(io.BytesIO())
+    monkeypatch.setattr(sys, "stdout", stream)
+    return stream.buffer
+
+
+def test_write_points_to_stdout_writes_the_file_it_would_write(tmp_path, monkeypatch):
+    cloud = PointCloud(np.array([[0.5, 1.0, 2.0], [3.0, 4.0, 5.0]]))
+    write_points(tmp_path / "c.xyz", cloud)
+    buffer = _stdout(monkeypatch)
+    write_points("-", cloud, format="xyz")
+    assert buffer.getvalue() == (tmp_path / "c.xyz").read_bytes() == b"0.5 1 2\n3 4 5\n"
+    assert not list(tmp_path.glob("-*"))
+
+
+def test_write_points_honours_the_format_it_is_given(tmp_path):
+    write_points(tmp_path / "c.dat", TRIANGLE, format="xyz")
+    np.testing.assert_array_equal(read_points(tmp_path / "c.dat", format="xyz").points, TRIANGLE)
+    with pytest.raises(ScarpError, match="unknown format 'dat'"):
+        write_points(tmp_path / "d.dat", TRIANGLE)
+
+
+def test_write_points_messages(tmp_path):
+    with pytest.raises(ScarpError, match=rf"^{tmp_path / 'm.obj'}: scarp writes point clouds, not OBJ meshes; "
+                                         r"use one of ply, pcd, xyz, txt, csv, npy, npz$"):
+        write_points(tmp_path / "m.obj", TRIANGLE)
+    with pytest.raises(ScarpError, match=r"^dtype must be float32 or float64, not 'int8'$"):
+        write_points(tmp_path / "c.ply", TRIANGLE, dtype="int8")
+    with pytest.raises(ScarpError, match=r"^XYZ has no encoding 'binary'; choose from none$"):
+        write_points(tmp_path / "c.xyz", TRIANGLE, encoding="binary")
+    with pytest.raises(ScarpError, match=rf"^{tmp_path / 'n.ply'}: .*NaN or Inf"):
+        write_points(tmp_path / "n.ply", np.array([[0.0, 0, 0], [np.nan, 0, 0]]))
+    assert not list(tmp_path.iterdir())
+
+
+def test_text_writers_write_exactly_this(tmp_path):
+    normals = np.array([[0.0, 0.0, 1.0], [1e-10, 0.6, 0.8]], dtype=np.float32)
+    colors = np.array([[255, 0, 7], [1, 2, 3]], dtype=np.uint8)
+    points = np.array([[1e-10, 2.5, -3.0], [123456789.0, 0.0, 1.0]])
+    write_points(tmp_path / "p.xyz", points, dtype="float64")
+    assert (tmp_path / "p.xyz").read_text() == "1e-10 2.5 -3\n123456789 0 1\n"
+    write_points(tmp_path / "p.csv", points, dtype="float64")
+    assert (tmp_path / "p.csv").read_text() == "x,y,z\n1e-10,2.5,-3\n123456789,0,1\n"
+    write_points(tmp_path / "n.txt", PointCloud(points, normals, colors), dtype="float64")
+    assert (tmp_path / "n.txt").read_text() == ("# x y z nx ny nz red green blue\n"
+                                                "1e-10 2.5 -3 0 0 1 255 0 7\n"
+                                                "123456789 0 1 1e-10 0.6 0.8 1 2 3\n")
+
+
+def test_text_readers_skip_comment_lines_and_take_headers_in_any_case(tmp_path):
+    cloud = read_points(_text(tmp_path, "c.xyz", b"# scanned today\n1 2 3\n# more\n4 5 6\n"))
+    np.testing.assert_array_equal(cloud.points, [[1, 2, 3], [4, 5, 6]])
+    upper = read_points(_text(tmp_path, "u.csv", b"X,Y,Z\n1,2,3\n"))
+    np.testing.assert_array_equal(upper.points, [[1, 2, 3]])
+    normals = read_points(_text(tmp_path, "n.txt", b"x y z nx ny nz\n1 2 3 0 0 1\n"))
+    np.testing.assert_array_equal(normals.normals, [[0, 0, 1]])
+
+
+def test_atomic_write_uses_a_hidden_temporary_beside_the_target_with_open_permissions(tmp_path):
+    import os
+    import stat
+
+    from scarp.io.atomic import atomic_write
+
+    seen = []
+    atomic_write(tmp_path / "out.bin", lambda stream: (seen.extend(os.listdir(tmp_path)), stream.write(b"ok")))
+    assert len(seen) == 1 and seen[0].startswith(".out.bin.") and seen[0].endswith(".tmp")
+    assert os.listdir(tmp_path) == ["out.bin"] and (tmp_path / "out.bin").read_bytes() == b"ok"
+    mask = os.umask(0o027)
+    try:
+        atomic_write(tmp_path / "masked.bin", lambda stream: stream.write(b"x"))
+    finally:
+        os.umask(mask)
+    assert stat.S_IMODE((tmp_path / "masked.bin").stat().st_mode) == 0o640
+    assert stat.S_IMODE((tmp_path / "out.bin").stat().st_mode) == 0o666 & ~mask
+
+
+def test_atomic_write_messages(tmp_path, monkeypatch):
+    import errno
+    import tempfile
+
+    from scarp.io.atomic import atomic_write
+
+    with pytest.raises(ScarpError, match=rf"^{tmp_path / 'no' / 'f.bin'}: the folder {tmp_path / 'no'} does not exist$"):
+        atomic_write(tmp_path / "no" / "f.bin", lambda stream: None)
+    with pytest.raises(ScarpError, match=rf"^{tmp_path}: is a folder; give a file name$"):
+        atomic_write(tmp_path, lambda stream: None)
+
+    def full(**options):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(tempfile, "mkstemp", full)
+    with pytest.raises(ScarpError, match=rf"^{tmp_path / 'f.bin'}: cannot write there \(No space left on device\)$"):
+        atomic_write(tmp_path / "f.bin", lambda stream: None)

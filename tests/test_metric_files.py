@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from scarp.errors import ScarpError
-from scarp.io import write_points
+from scarp.io import read_points, write_points
 from scarp.io.tables import write_table
 from scarp.metrics.files import (METRIC_KEYS, chamfer_files, emd_files, match_folders, mean_row, metrics_files,
                                  pair_rows)
@@ -319,3 +319,37 @@ def test_dcd_default_temperature_is_a_thousand(rng):
     assert density_aware_chamfer(x, y) == expected
     assert dcd_from(Neighbours.between(x, y)) == expected
     assert abs(density_aware_chamfer(x, y, alpha=1001.0) - expected) > 1e-6
+
+
+def test_chamfer_files_defaults_and_the_second_input_on_stdin(tmp_path, rng, monkeypatch):
+    import io
+    import sys
+
+    from scarp.metrics import chamfer_distance
+    from scarp.metrics.report import DEFINITIONS
+
+    x, y = rng.normal(size=(40, 3)), rng.normal(size=(25, 3)) + 0.3
+    write_points(tmp_path / "a.xyz", x, dtype="float64")
+    write_points(tmp_path / "b.xyz", y, dtype="float64")
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO((tmp_path / "b.xyz").read_bytes())))
+    result = chamfer_files(a=str(tmp_path / "a.xyz"), b="-", format="xyz")
+    x, y = (read_points(tmp_path / name).points for name in ("a.xyz", "b.xyz"))
+    assert result["cd"] == pytest.approx(chamfer_distance(x, y, norm=2), rel=1e-12)
+    assert result["definition"] == DEFINITIONS["cd_l2"] and (result["n_a"], result["n_b"]) == (40, 25)
+    with pytest.raises(ScarpError, match=r"^only one of the two inputs can be '-' \(stdin\)$"):
+        chamfer_files(a="-", b="-", format="xyz")
+
+
+def test_metric_files_take_two_point_clouds_and_sample_meshes_with_the_seed(tmp_path):
+    two = tmp_path / "two.xyz"
+    write_points(two, np.array([[0.0, 0, 0], [1.0, 0, 0]]), dtype="float64")
+    assert chamfer_files(a=str(two), b=str(two))["cd"] == 0.0
+    import trimesh
+
+    trimesh.creation.icosphere(subdivisions=2).export(tmp_path / "ball.obj")
+    ball = str(tmp_path / "ball.obj")
+    first = chamfer_files(a=ball, b=str(two), sample=200)
+    assert first == chamfer_files(a=ball, b=str(two), sample=200, seed=0)
+    assert first["cd"] != chamfer_files(a=ball, b=str(two), sample=200, seed=1)["cd"]
+    assert chamfer_files(a=str(two), b=ball, sample=200)["cd"] != chamfer_files(a=str(two), b=ball, sample=200,
+                                                                               seed=1)["cd"]

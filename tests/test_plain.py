@@ -1,5 +1,6 @@
-"""The pose branch's plain layers (scarp.model.plain): e3nn's outputs from the same weights, for every
-shipped model; equivariant as e3nn's are; and what `scarp complete` runs, without importing e3nn."""
+"""The pose branch's plain layers (scarp.model.plain) and the numpy runtime (scarp.model.numpy_runtime):
+e3nn's outputs from the same weights, for every shipped model; equivariant as e3nn's are; and what
+`scarp complete` runs, without importing e3nn or torch."""
 
 import json
 import subprocess
@@ -62,9 +63,10 @@ def test_plain_layers_are_equivariant(head):
 
 @pytest.mark.skipif(not SHIPPED, reason="no shipped weights")
 @pytest.mark.parametrize("card", SHIPPED, ids=[card["category"] for card in SHIPPED])
-def test_every_shipped_model_runs_the_same_without_e3nn(card):
+def test_every_shipped_model_runs_the_same_without_e3nn_and_without_torch(card):
     from scarp.inference.completer import prepare_input, training_view_points
     from scarp.io import read_points
+    from scarp.model.numpy_runtime import NumpyScarp
 
     config = ScarpConfig.from_dict(card["config"])
     constants = read_pose_constants(weights_folder(), config)
@@ -79,8 +81,11 @@ def test_every_shipped_model_runs_the_same_without_e3nn(card):
     views = np.stack([example, example @ _rotation(rng).T, rng.normal(size=example.shape) * [1.0, 0.5, 0.2]])
     with torch.no_grad():
         a, b = reference.eval()(torch.from_numpy(views).float()), plain.eval()(torch.from_numpy(views).float())
+    c = NumpyScarp(config, read_weights(card["path"], arrays=True),
+                   read_pose_constants(weights_folder(), config, arrays=True))(views.astype(np.float32))
     for key in ("output", "rotation", "translation", "scale", "canonical"):
         assert (a[key] - b[key]).abs().max() < 1e-5, key
+        assert np.abs(a[key].numpy() - c[key]).max() < 1e-5, key
 
 
 def _rotation(rng):
@@ -116,12 +121,12 @@ try:
     runpy.run_module("scarp_cli.main", run_name="__main__")
 except SystemExit as exit:
     assert not exit.code, exit.code
-print(json.dumps(sorted(m for m in ("e3nn", "sympy") if m in sys.modules)))
+print(json.dumps(sorted(m for m in ("e3nn", "sympy", "torch") if m in sys.modules)))
 """
 
 
 @pytest.mark.skipif(not SHIPPED, reason="no shipped weights")
-def test_scarp_complete_of_one_file_does_not_import_e3nn(tmp_path):
+def test_scarp_complete_of_one_file_imports_neither_e3nn_nor_torch(tmp_path):
     out = tmp_path / "full.ply"
     code = "import json\n" + PROBE.format(example=str(EXAMPLE), out=str(out))
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

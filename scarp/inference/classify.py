@@ -1,8 +1,8 @@
 """``--category auto`` in one pass: predict the category, then run that category's model only.
 
-:class:`Classifier` wraps a trained
+:class:`Classifier` runs a trained
 :class:`~scarp.model.classifier.CategoryClassifier` (``weights/classifier.json``
-and its ``.safetensors``). :class:`AutoCompleter` prepares each cloud once,
+and its ``.safetensors``) in its numpy form (:class:`~scarp.model.numpy_runtime.NumpyClassifier`). :class:`AutoCompleter` prepares each cloud once,
 asks the classifier, and completes it with the most probable installed
 category's model; where that probability is below ``threshold`` it also
 runs the second most probable one and keeps the completion that explains the
@@ -25,12 +25,12 @@ class Classifier:
     """A category classifier ready for inference.
 
     Args:
-        model: a :class:`~scarp.model.classifier.CategoryClassifier`.
+        model: a :class:`~scarp.model.numpy_runtime.NumpyClassifier`.
         card: its card (or run config).
     """
 
     def __init__(self, model, card: dict):
-        self.model = model.eval()
+        self.model = model
         self.card = card
         self.categories = list(model.config.categories)
         self.input_points = int(card.get("input_points", 256))
@@ -57,25 +57,30 @@ class Classifier:
     def from_card(cls, card: dict) -> "Classifier":
         """The classifier of a checked card (or of a run's config with ``path`` set to its weights)."""
         from scarp.inference.weights import read_weights
-        from scarp.model.classifier import CategoryClassifier, ClassifierConfig
+        from scarp.model.config import ClassifierConfig
+        from scarp.model.numpy_runtime import NumpyClassifier
 
         if card.get("kind") != "classifier":
             raise ScarpError(f"{card['path']}: holds a {card.get('kind')} model, not a category classifier")
-        model = CategoryClassifier(ClassifierConfig.from_dict(card.get("config") or card["model"]))
+        config = ClassifierConfig.from_dict(card.get("config") or card["model"])
         try:
-            model.load_state_dict(read_weights(card["path"]))
-        except (RuntimeError, OSError) as error:
+            model = NumpyClassifier(config, read_weights(card["path"], arrays=True))
+            logits = model(np.random.default_rng(0).normal(size=(1, 2 * config.neighbours, 3)))
+        except (KeyError, ValueError, IndexError) as error:
             raise ScarpError(f"{card['path']}: does not fit the config of its card ({one_line(error)})") from None
+        if logits.shape != (1, len(config.categories)):
+            raise ScarpError(f"{card['path']}: does not fit the config of its card (it gives {logits.shape[1]} "
+                             f"classes for {len(config.categories)} categories)")
         return cls(model, card)
 
     def probabilities(self, inputs: np.ndarray, batch: int = 256) -> np.ndarray:
         """Class probabilities (B, C), in :attr:`categories` order, of network inputs (B, P, 3)."""
-        import torch
-
-        with torch.no_grad():
-            return np.concatenate([
-                torch.softmax(self.model(torch.from_numpy(np.ascontiguousarray(inputs[k:k + batch], np.float32))), -1)
-                .double().numpy() for k in range(0, len(inputs), batch)])
+        out = []
+        for k in range(0, len(inputs), batch):
+            logits = self.model(np.asarray(inputs[k:k + batch], dtype=np.float32)).astype(np.float64)
+            exp = np.exp(logits - logits.max(axis=1, keepdims=True))
+            out.append(exp / exp.sum(axis=1, keepdims=True))
+        return np.concatenate(out)
 
 
 class AutoCompleter:
@@ -112,10 +117,7 @@ class AutoCompleter:
         from scarp.inference.completer import Completer
 
         if category not in self._models:
-            # The categories' models share an architecture: the first one built serves the others.
-            built = next(iter(self._models.values()), None)
-            self._models[category] = Completer.from_card(self.cards[category], refine=self.refine, clean=self.clean,
-                                                         network=built.model if built else None)
+            self._models[category] = Completer.from_card(self.cards[category], refine=self.refine, clean=self.clean)
         return self._models[category]
 
     def candidates(self, probabilities: np.ndarray) -> list[list[tuple[str, float]]]:

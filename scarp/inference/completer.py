@@ -38,8 +38,12 @@ import numpy as np
 
 from scarp.errors import ScarpError, one_line
 from scarp.geometry.free_space import CAMERA_ORIGIN
+from scarp.model.numpy_runtime import NumpyScarp, farthest_point_indices
 
 MIN_POINTS = 64
+_PROBE = np.random.default_rng(0).normal(size=(4096, 3)).astype(np.float32)
+"""A cloud that a model of any input size runs on once as it loads: weights that do not fit their
+config fail there, with a message, rather than on the user's first cloud."""
 TRAINING_VIEW_POINTS = 1024
 """Points of a training view, for models whose card does not say."""
 
@@ -131,25 +135,22 @@ class Completer:
     Use :meth:`from_pretrained` or :meth:`load`; then :meth:`complete`.
 
     Args:
-        model: the network, a :class:`~scarp.model.Scarp`.
+        model: the network: a :class:`~scarp.model.Scarp`, or its numpy form
+            (:class:`~scarp.model.numpy_runtime.NumpyScarp`).
         category: its category.
         card: its weights card (or run config).
-        weights: parameters and buffers (float32 tensors by name) to run ``model`` with in place of
-            its own, so that models of one architecture share one built network.
         refine: move each completion rigidly onto the observed points (ICP,
             :func:`scarp.geometry.align_to_observed`) and correct the pose with it.
         clean: remove stray points, a supporting table and loose clusters first
             (:func:`scarp.geometry.clean_cloud`).
     """
 
-    def __init__(self, model, category: str, card: dict, *, refine: bool = True, clean: bool = True,
-                 weights: dict | None = None):
-        self.model = model.eval()
+    def __init__(self, model, category: str, card: dict, *, refine: bool = True, clean: bool = True):
+        self.model = model if isinstance(model, NumpyScarp) else model.eval()
         self.category = category
         self.card = card
         self.refine = refine
         self.clean = clean
-        self.weights = weights
         self.view_points = training_view_points(card)
 
     @classmethod
@@ -179,34 +180,36 @@ class Completer:
         return cls.from_card(read_card(path), refine=refine, clean=clean)
 
     @classmethod
-    def from_card(cls, card: dict, *, refine: bool = True, clean: bool = True, network=None) -> "Completer":
-        """The model of a card that :func:`~scarp.inference.weights.read_card` has read and checked.
-
-        ``network``, a :class:`~scarp.model.Scarp` built from the same config, is reused with the
-        card's weights instead of building one: building takes 0.7-1.7 s here, loading the
-        weights a few milliseconds.
-        """
+    def from_card(cls, card: dict, *, refine: bool = True, clean: bool = True) -> "Completer":
+        """The model of a card that :func:`~scarp.inference.weights.read_card` has read and checked:
+        its numpy form (:mod:`scarp.model.numpy_runtime`, no torch) where the pose constants for its
+        config are installed beside it, else the torch network."""
         from scarp.inference.weights import fit_state, read_pose_constants, read_weights
-        from scarp.model import ScarpConfig, build_model
+        from scarp.model.config import ScarpConfig
 
         if card.get("kind") != "scarp":
             raise ScarpError(f"{card['path']}: holds a {card.get('kind')} model; only scarp models complete and pose")
         config = ScarpConfig.from_dict(card["config"])
         misfit = f"{card['path']}: does not fit the config of its card"
+        folder = Path(card["path"]).parent
+        constants = read_pose_constants(folder, config, arrays=True)
+        if constants is not None:
+            from scarp.model.numpy_runtime import NumpyScarp
+
+            try:
+                network = NumpyScarp(config, read_weights(card["path"], arrays=True), constants)
+                network(_PROBE[: config.input_points][None])
+            except (KeyError, ValueError, IndexError) as error:
+                raise ScarpError(f"{misfit} ({one_line(error)})") from None
+            return cls(network, card["category"], card, refine=refine, clean=clean)
+        from scarp.model import build_model
+
         try:
-            state = read_weights(card["path"])
-            if network is None or network.config != config:
-                model = build_model("scarp", config, read_pose_constants(Path(card["path"]).parent, config))
-                model.load_state_dict(fit_state(model, state))
-                return cls(model, card["category"], card, refine=refine, clean=clean)
+            model = build_model("scarp", config, read_pose_constants(folder, config))
+            model.load_state_dict(fit_state(model, read_weights(card["path"])))
         except (RuntimeError, OSError) as error:
             raise ScarpError(f"{misfit} ({one_line(error)})") from None
-        state = fit_state(network, state)
-        expected = network.state_dict()
-        if state.keys() != expected.keys() or any(state[k].shape != v.shape for k, v in expected.items()):
-            raise ScarpError(f"{misfit} (its tensors differ from those of the network built for it)")
-        weights = {k: v.to(expected[k].dtype) for k, v in state.items()}
-        return cls(network, card["category"], card, refine=refine, clean=clean, weights=weights)
+        return cls(model, card["category"], card, refine=refine, clean=clean)
 
     def complete(self, points: np.ndarray | Sequence[np.ndarray], *,
                  viewpoint=CAMERA_ORIGIN) -> Completion | list[Completion]:
@@ -230,15 +233,14 @@ class Completer:
                           viewpoints: Sequence[np.ndarray | None] | None = None) -> list[Completion]:
         """Complete clouds already made ready by :func:`prepare_input` at this model's sizes;
         ``viewpoints``, one (3,) or None per cloud, as in :meth:`complete` (default: none)."""
-        import torch
+        inputs = np.stack([p.local for p in prepared]).astype(np.float32)
+        if isinstance(self.model, NumpyScarp):
+            out = {k: v.astype(np.float64) for k, v in self.model(inputs).items()}
+        else:
+            import torch
 
-        inputs = torch.from_numpy(np.stack([p.local for p in prepared]).astype(np.float32))
-        with torch.no_grad():
-            if self.weights is None:
-                out = self.model(inputs)
-            else:
-                out = torch.func.functional_call(self.model, self.weights, (inputs,))
-            out = {k: v.double().numpy() for k, v in out.items()}
+            with torch.no_grad():
+                out = {k: v.double().numpy() for k, v in self.model(torch.from_numpy(inputs)).items()}
         viewpoints = list(viewpoints) if viewpoints is not None else [None] * len(prepared)
         return [self._result(out, j, p, v) for j, (p, v) in enumerate(zip(prepared, viewpoints))]
 
@@ -308,37 +310,23 @@ def prepare_input(cloud: np.ndarray, *, size: int, view_points: int = TRAINING_V
 
 def prepare_inputs(clouds: Sequence[np.ndarray], *, size: int, view_points: int = TRAINING_VIEW_POINTS,
                    clean: bool = True, names: Sequence[str] | None = None) -> list[Prepared]:
-    """:func:`prepare_input` of each cloud (N_k, 3), its farthest-point sampling run for all the clouds
-    as one batch: each gets the points it would get alone, and the sampling's step-by-step loop, most
-    of the cost of preparing a small cloud, runs once. ``names`` default to ``cloud <k>``."""
-    import torch
-
-    from scarp.model.ops import farthest_point_sample
-
+    """:func:`prepare_input` of each cloud (N_k, 3); ``names`` default to ``cloud <k>``."""
     names = list(names) if names is not None else [f"cloud {k}" for k in range(len(clouds))]
     staged = [_normalised(cloud, view_points=view_points, clean=clean, name=name) for cloud, name in zip(clouds, names)]
-    local = [stage[0] for stage in staged]
-    dense = [k for k, points in enumerate(local) if len(points) > size]
-    if dense:
-        lengths = torch.tensor([len(local[k]) for k in dense])
-        padded = torch.zeros(len(dense), int(lengths.max()), 3, dtype=local[dense[0]].dtype)
-        for row, k in enumerate(dense):
-            padded[row, : len(local[k])] = local[k]
-        for row, index in zip(dense, farthest_point_sample(padded, size, lengths)):
-            local[row] = local[row][index]
-    for k, points in enumerate(local):
-        if len(points) < size:
+    prepared = []
+    for local, *rest in staged:
+        if len(local) > size:
+            local = local[farthest_point_indices(local, size)]
+        elif len(local) < size:
             # Too few points: repeat some; FPS order keeps the spread even.
-            order = farthest_point_sample(points[None], len(points))[0]
-            local[k] = points[order[np.arange(size) % len(points)]]
-    return [Prepared(points.numpy(), *stage[1:]) for points, stage in zip(local, staged)]
+            local = local[farthest_point_indices(local, len(local))[np.arange(size) % len(local)]]
+        prepared.append(Prepared(local, *rest))
+    return prepared
 
 
 def _normalised(cloud: np.ndarray, *, view_points: int, clean: bool, name: str):
     """The steps of :func:`prepare_input` before the sampling: ``(local, points, centre, extent, kept,
-    plane, seen)`` with ``local`` the (K, 3) float32 tensor ``(points − centre) / extent``."""
-    import torch
-
+    plane, seen)`` with ``local`` the (K, 3) float32 ``(points − centre) / extent``."""
     from scarp.geometry import clean_cloud
 
     cloud = np.asarray(cloud, dtype=np.float64)
@@ -359,7 +347,7 @@ def _normalised(cloud: np.ndarray, *, view_points: int, clean: bool, name: str):
     extent = float(np.sqrt(((cloud - centre) ** 2).sum(axis=1).mean()))
     if not extent > 1e-12 * max(1.0, np.abs(centre).max()):
         raise ScarpError(f"{name}: all points are identical; there is no shape to complete")
-    local = torch.from_numpy(((cloud - centre) / extent).astype(np.float32))
+    local = ((cloud - centre) / extent).astype(np.float32)
     return local, cloud, centre, extent, kept, plane, seen
 
 

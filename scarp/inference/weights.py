@@ -43,15 +43,19 @@ def sha256_of(path: str | os.PathLike) -> str:
     return digest.hexdigest()
 
 
-def read_weights(path: str | os.PathLike) -> dict:
-    """The tensors of a ``.safetensors`` file by name.
+def read_weights(path: str | os.PathLike, *, arrays: bool = False) -> dict:
+    """The tensors of a ``.safetensors`` file by name, as torch tensors or, with ``arrays``, numpy
+    arrays (no torch needed).
 
     Raises:
         ScarpError: the file is missing, truncated or not safetensors.
     """
     from safetensors import SafetensorError
-    from safetensors.torch import load_file
 
+    if arrays:
+        from safetensors.numpy import load_file
+    else:
+        from safetensors.torch import load_file
     try:
         return load_file(str(path))
     except (SafetensorError, OSError, ValueError) as error:
@@ -102,20 +106,21 @@ def fit_state(model, state: dict) -> dict:
 
 def pose_constants_path(folder: str | os.PathLike, config) -> Path:
     """Where ``scarp export`` puts the plain pose layers' constants for networks of ``config``."""
-    from scarp.model.plain import constants_key
+    from scarp.model.config import constants_key
 
     return Path(folder) / f"pose-{constants_key(config)}.safetensors"
 
 
-def read_pose_constants(folder: str | os.PathLike, config) -> dict | None:
+def read_pose_constants(folder: str | os.PathLike, config, *, arrays: bool = False) -> dict | None:
     """The constants of :mod:`scarp.model.plain` for ``config`` in ``folder``, checked against their
-    card; None where they are not there or do not cover the network, which then runs on e3nn's layers."""
-    from scarp.model.plain import supports
+    card, as tensors or (``arrays``) numpy arrays; None where they are not there or do not cover the
+    network, which then runs on e3nn's layers."""
+    from scarp.model.config import supports
 
     path = pose_constants_path(folder, config)
     if not supports(config) or not path.is_file():
         return None
-    return read_weights(read_card(path)["path"])
+    return read_weights(read_card(path)["path"], arrays=arrays)
 
 
 def read_card(path: str | os.PathLike, *, verify: bool = True) -> dict:

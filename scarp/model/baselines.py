@@ -16,7 +16,8 @@ import torch
 from torch import nn
 
 from scarp.errors import ScarpError
-from scarp.model.network import ScarpConfig, shape_parts
+from scarp.model.config import ScarpConfig
+from scarp.model.network import shape_parts
 from scarp.model.ops import normalise
 
 REACH = 3.0

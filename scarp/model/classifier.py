@@ -14,10 +14,10 @@ augmentation and no pose.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
-
 import torch
 from torch import nn
+
+from scarp.model.config import ClassifierConfig
 
 FEATURES = 14
 """Features per point of :func:`invariant_features`."""
@@ -50,30 +50,6 @@ def invariant_features(points: torch.Tensor, neighbours: int = 16) -> torch.Tens
     spread = (variances / variances.sum(-1, keepdim=True))[:, None].expand(-1, x.shape[1], -1)
     return torch.cat([x.norm(dim=-1, keepdim=True), principal, local_variances / total.clamp_min(1e-12),
                       total.sqrt(), alignment, spread], dim=-1)
-
-
-@dataclass(frozen=True)
-class ClassifierConfig:
-    """Sizes of a :class:`CategoryClassifier`.
-
-    Attributes:
-        categories: the names of its classes, in logit order.
-        widths: the shared per-point MLP's layer widths.
-        head: the hidden width of the head.
-        neighbours: points of each local neighbourhood of :func:`invariant_features`.
-    """
-
-    categories: tuple[str, ...]
-    widths: tuple[int, ...] = (64, 128, 256)
-    head: int = 128
-    neighbours: int = field(default=16)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "ClassifierConfig":
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
 
 
 class CategoryClassifier(nn.Module):

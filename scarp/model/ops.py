@@ -39,7 +39,7 @@ def farthest_point_sample(points: torch.Tensor, count: int, lengths: torch.Tenso
     Returns:
         (B, M) int64 indices, on the device of ``points``.
     """
-    import fpsample
+    from scarp.model.numpy_runtime import farthest_point_indices
 
     b, n, _ = points.shape
     sizes = [n] * b if lengths is None else lengths.tolist()
@@ -48,9 +48,7 @@ def farthest_point_sample(points: torch.Tensor, count: int, lengths: torch.Tenso
     rows = points.detach().cpu().numpy()
     chosen = np.empty((b, count), dtype=np.int64)
     for j, (row, size) in enumerate(zip(rows, sizes)):
-        own = row[:size]
-        start = int(np.linalg.norm(own - own.mean(axis=0), axis=1).argmax())
-        chosen[j] = fpsample.fps_sampling(own, count, start_idx=start)
+        chosen[j] = farthest_point_indices(row[:size], count)
     return torch.from_numpy(chosen).to(points.device)
 
 

@@ -12,29 +12,13 @@ rounding (tests/test_plain.py checks every shipped model).
 
 from __future__ import annotations
 
-import hashlib
-import json
-
 import torch
 from torch import nn
 
 from scarp.model.ops import edge_geometry, gather
 
-FORMAT = "scarp-pose-constants/1"
 SMOOTH = float(1.14136 * torch.tensor(2.0).exp())
 """The smooth basis's normalisation, 1.14136 e², as e3nn computes it: in float32."""
-
-
-def constants_key(config) -> str:
-    """A short digest of what the constants depend on: the pose branch's widths, levels and head."""
-    fields = dict(pose_widths=list(config.pose_widths), levels=len(config.pose_levels), code=config.code,
-                  rotation_head=config.rotation_head, product=config.product, format=FORMAT)
-    return hashlib.sha256(json.dumps(fields, sort_keys=True).encode()).hexdigest()[:12]
-
-
-def supports(config) -> bool:
-    """Whether the plain layers cover this network (the channel-wise tensor product only)."""
-    return config.product == "channelwise"
 
 
 def monomials(vectors: torch.Tensor) -> torch.Tensor:

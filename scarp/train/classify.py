@@ -71,7 +71,8 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
     from safetensors.torch import save_file
 
     from scarp.data.records import read_meta
-    from scarp.model.classifier import CategoryClassifier, ClassifierConfig
+    from scarp.model.classifier import CategoryClassifier
+    from scarp.model.config import ClassifierConfig
 
     # A category may have several datasets (views of single objects, pieces of scenes).
     categories = list(dict.fromkeys(read_meta(folder)["category"] for folder in data))

@@ -77,7 +77,7 @@ def write_pose_constants(folder: str | os.PathLike, config) -> Path | None:
     from safetensors.torch import save
 
     from scarp.inference.weights import pose_constants_path
-    from scarp.model.plain import FORMAT, supports
+    from scarp.model.config import FORMAT, supports
     from scarp.model.plain_constants import pose_constants
 
     if not supports(config):
