@@ -1,8 +1,9 @@
 """scarp: shape completion and pose of point clouds seen in arbitrary poses.
 
 Heavy dependencies (torch, open3d, trimesh) are imported only by the
-functions that need them, so importing :mod:`scarp` stays cheap;
-``scarp.Completer`` imports torch when first touched.
+functions that need them, so importing :mod:`scarp` stays cheap; the
+installed models run in numpy (:mod:`scarp.model.numpy_runtime`), so
+``scarp.Completer`` imports torch only for a run folder's network.
 """
 
 from scarp._version import __version__

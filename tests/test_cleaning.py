@@ -153,3 +153,48 @@ def test_a_lidded_box_seen_from_anywhere_keeps_its_faces():
     for view in _views(vertices, np.asarray(mesh.faces), 16, seed=5):
         cleaned = clean_cloud(view)
         assert cleaned.plane is None and cleaned.kept.mean() > 0.7
+
+
+@pytest.mark.parametrize("density", [1, 3], ids=["sparse", "dense"])
+def test_a_table_the_object_stands_on_is_removed_at_any_density(density):
+    # A can standing on a disc: one connected cloud, so only the plane step can take the table off.
+    # At three times the points the steps run on an even thinning, and every input point is then
+    # judged by its nearest sample point.
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(2)
+    angle, height = rng.uniform(0, 2 * np.pi, 1500 * density), rng.uniform(0, 0.5, 1500 * density)
+    can = np.c_[0.1 * np.cos(angle), 0.1 * np.sin(angle), height]
+    radius, turn = 0.6 * np.sqrt(rng.uniform(0, 1, 2500 * density)), rng.uniform(0, 2 * np.pi, 2500 * density)
+    table = np.c_[radius * np.cos(turn), radius * np.sin(turn), np.zeros(2500 * density)]
+    table = table[radius > 0.1]
+    pose = Rotation.from_rotvec([0.4, -0.3, 0.2]).as_matrix()
+    points = np.vstack([can, table]) @ pose.T + [0.3, -1.0, 2.0]
+    cleaned = clean_cloud(points)
+    assert cleaned.plane is not None and abs(cleaned.plane[:3] @ pose[:, 2]) > np.cos(np.radians(2))
+    assert len(cleaned.kept) == len(points) and cleaned.kept.dtype == bool
+    assert cleaned.kept[: len(can)].mean() > 0.9 and cleaned.kept[len(can):].mean() < 0.05
+    # Sparse: the kept points are the object's points; dense: a thinning of them.
+    assert (len(cleaned.points) < cleaned.kept.sum()) == (density > 1)
+    # Every point kept lies next to a kept sample point.
+    gaps = np.linalg.norm(points[cleaned.kept][:, None] - cleaned.points[None], axis=-1).min(axis=1)
+    assert gaps.max() < 0.05
+
+
+def test_statistical_inliers_against_a_naive_reference(rng):
+    # Exactly open3d's rule, by brute force: the mean distance to the 20 nearest others, against the
+    # mean of it over the cloud plus two standard deviations.
+    cloud = with_outliers(rng.normal(size=(300, 3)) * [1.0, 0.5, 0.2], 0.05, rng)
+    distance = np.sort(np.linalg.norm(cloud[:, None] - cloud[None], axis=-1), axis=1)[:, 1:21].mean(axis=1)
+    np.testing.assert_array_equal(statistical_inliers(cloud), distance <= distance.mean() + 2 * distance.std())
+    # With fewer points than neighbours every other point counts; a lone point is kept.
+    few = rng.normal(size=(5, 3))
+    distance = np.sort(np.linalg.norm(few[:, None] - few[None], axis=-1), axis=1)[:, 1:].mean(axis=1)
+    np.testing.assert_array_equal(statistical_inliers(few), distance <= distance.mean() + 2 * distance.std())
+    lone = statistical_inliers(few[:1])
+    assert lone.dtype == bool and lone.tolist() == [True]
+
+
+def test_a_cloud_without_spacing_is_kept_whole_as_a_mask():
+    cleaned = clean_cloud(np.ones((100, 3)))
+    assert cleaned.kept.dtype == bool and cleaned.kept.all() and cleaned.plane is None

@@ -194,3 +194,30 @@ def test_only_rays_within_reach_of_a_point_can_show_it_to_be_in_front():
     points = np.stack([1.5 * ray, 2.5 * ray])
     agree = free_space_agreement(points, seen, np.zeros(3))
     assert agree.tolist() == [False, True]
+
+
+def _two_walls():
+    u, v = np.meshgrid(np.linspace(-0.3, 0.3, 48), np.linspace(-0.3, 0.3, 48))
+    depth = np.where(u < 0, 2.0, 1.0)
+    return np.stack([u * depth, v * depth, depth], axis=-1).reshape(-1, 3)
+
+
+def test_points_behind_the_camera_and_views_without_evidence_contradict_nothing():
+    seen = _two_walls()
+    points = np.array([[0.0, 0.0, -1.0], [0.05, 0.0, 0.5], [3.0, 0.0, 1.0]])
+    agree = free_space_agreement(points, seen, np.zeros(3))
+    assert agree.dtype == bool and agree.tolist() == [True, False, False]
+    # Every pixel seen twice: no spacing between rays, so no evidence; nor from a cloud around the camera.
+    for no_view in (np.repeat(seen, 2, axis=0), np.random.default_rng(0).normal(size=(500, 3))):
+        agree = free_space_agreement(points, no_view, np.zeros(3))
+        assert agree.dtype == bool and agree.all()
+
+
+def test_float32_clouds_are_judged_as_float64_ones():
+    rng = np.random.default_rng(1)
+    seen, full = sphere_view(rng, pixels=24)
+    points = np.vstack([full[:200], rng.uniform([-2, -2, 2], [2, 2, 8], size=(200, 3))])
+    wide = free_space_agreement(points, seen, np.zeros(3))
+    narrow = free_space_agreement(points.astype(np.float32), seen.astype(np.float32), np.zeros(3, np.float32))
+    assert np.array_equal(wide, narrow) and not wide.all()
+    assert single_view(seen.astype(np.float32), np.zeros(3, np.float32)) == single_view(seen, np.zeros(3))

@@ -1,6 +1,7 @@
 """Pose helpers against their defining formulas, and ICP against a naive reference, in float64."""
 
 import numpy as np
+import pytest
 
 from scarp.geometry import apply_pose, invert_pose, pose_matrix, random_rotation
 
@@ -196,16 +197,80 @@ def test_align_to_observed_does_not_depend_on_units():
 
     rng = np.random.default_rng(7)
     surface = rng.normal(size=(400, 3)) * [1.0, 0.6, 0.3]
-    # A blob beside the completion, out of reach (half the RMS radius) of every observed point: were
-    # the reach measured in other units, the blob would pull the fit off, or no pair would remain.
-    blob = rng.normal(size=(300, 3)) * 0.05 + [3.5, 0.0, 0.0]
+    # Stray observed points 3 away from the surface, beyond the reach of half the RMS radius: were
+    # the reach measured in other units (or about another centre), they would pull the fit off.
+    stray = rng.normal(size=(30, 3)) * 0.05 + [3.5, 0.0, 0.0]
     error = Rotation.from_rotvec([0.0, 0.05, -0.04]).as_matrix()
-    completion = np.vstack([surface, blob]) @ error.T + [0.03, 0.0, -0.02]
-    observed = surface[:150]
-    for scale in (1e-3, 1.0, 40.0):
-        fix, shift = align_to_observed(scale * completion, scale * observed, iterations=60)
-        np.testing.assert_allclose((scale * completion[:400]) @ fix.T + shift, scale * surface,
+    completion = surface @ error.T + [0.03, 0.0, -0.02]
+    observed = np.vstack([surface[:150], stray])
+    for scale, offset in ((1e-3, 0.0), (1.0, 0.0), (40.0, 0.0), (1.0, 20.0)):
+        move = np.array([offset, 0.0, 0.0])
+        fix, shift = align_to_observed(scale * completion + move, scale * observed + move, iterations=60)
+        np.testing.assert_allclose((scale * completion + move) @ fix.T + shift, scale * surface + move,
                                    atol=1e-6 * scale)
+        again = align_to_observed(scale * completion + move, scale * observed + move, reach=0.5, iterations=60)
+        assert np.array_equal(fix, again[0]) and np.array_equal(shift, again[1])
+
+
+def test_align_to_observed_defaults_and_its_steps():
+    from scipy.spatial.transform import Rotation
+
+    from scarp.geometry import align_to_observed
+
+    rng = np.random.default_rng(10)
+    surface = rng.uniform(-1, 1, size=(300, 3)) * [1.0, 0.7, 0.4]
+    completion = (surface - [0.3, 0.0, -0.1]) @ Rotation.from_rotvec([0.8, -0.5, 0.6]).as_matrix()
+    observed = surface[:200]
+    default = align_to_observed(completion, observed)
+    for options, same in (({"reach": 0.5, "iterations": 30}, True), ({"reach": 1.5}, False),
+                          ({"iterations": 31}, False), ({"iterations": 1}, False)):
+        other = align_to_observed(completion, observed, **options)
+        assert (np.allclose(other[0], default[0], atol=1e-12, rtol=0)
+                and np.allclose(other[1], default[1], atol=1e-12, rtol=0)) == same, options
+
+
+def test_registration_measures_float32_points_in_float64():
+    from scarp.geometry import align_to_observed, icp
+    from scarp.geometry.registration import truncated_error
+
+    rng = np.random.default_rng(11)
+    target = rng.normal(size=(300, 3)).astype(np.float32)
+    source = (target[:200] + 0.05).astype(np.float32)
+    wide = icp(source.astype(np.float64), target.astype(np.float64), max_distance=0.5)
+    assert all(np.array_equal(a, b) for a, b in zip(icp(source, target, max_distance=0.5), wide))
+    wide = align_to_observed(target.astype(np.float64), source.astype(np.float64))
+    assert all(np.array_equal(a, b) for a, b in zip(align_to_observed(target, source), wide))
+    assert truncated_error(source, target, 0.3) == truncated_error(source.astype(np.float64), target, 0.3)
+
+
+def test_truncated_error_against_a_naive_reference(rng):
+    from scarp.geometry.registration import truncated_error
+
+    source, target = rng.normal(size=(60, 3)), rng.normal(size=(80, 3)) + 0.5
+    nearest = np.linalg.norm(source[:, None] - target[None], axis=-1).min(axis=1)
+    for cap in (0.2, 0.6, 10.0):
+        assert truncated_error(source, target, cap) == pytest.approx(np.minimum(nearest, cap).mean(), rel=1e-12)
+
+
+def test_the_flip_is_judged_where_the_fit_puts_the_completion():
+    from scipy.spatial.transform import Rotation
+
+    from conftest import REPO
+    from scarp.geometry import align_to_observed
+    from scarp.io import read_points
+
+    # The right front, far from the origin, a few degrees off: the start without the turn must win,
+    # which it does only where its error is measured on the completion as the fit moves it.
+    full = read_points(REPO / "examples" / "mug_full.ply").points.astype(np.float64)
+    observed = read_points(REPO / "examples" / "mug_partial.ply").points.astype(np.float64)
+    centre = full.mean(axis=0)
+    turn = Rotation.from_rotvec([0.0, 0.0, 0.1]).as_matrix()
+    for offset in (0.0, 30.0):
+        move = np.array([offset, 0.0, 0.0])
+        completion = (full - centre) @ turn.T + centre + move
+        up = np.array([0.3, -0.2, 0.93]) / np.linalg.norm([0.3, -0.2, 0.93])
+        fix, shift = align_to_observed(completion, observed + move, flip=(up, centre + move))
+        assert np.abs(completion @ fix.T + shift - (full + move)).max() < 0.05 * np.abs(full - centre).max()
 
 
 def test_align_to_observed_keeps_the_unturned_start_when_both_explain_equally():

@@ -65,7 +65,8 @@ def results() -> dict[str, str]:
 def recheck(status: dict[str, str], workers: int, extra: list[str], survivors: tuple[str, ...],
             longest: float) -> None:
     """Run every suspicious or timed-out mutant's tests in a fresh pytest process; 1 (a test failed)
-    is caught."""
+    is caught. A survivor of ``survivors`` (not named equivalent) passed its own tests in mutmut's
+    run, so only the ``extra`` files run on it."""
     from concurrent.futures import ThreadPoolExecutor
 
     stats = json.loads((MUTANTS / "mutmut-stats.json").read_text())
@@ -73,7 +74,8 @@ def recheck(status: dict[str, str], workers: int, extra: list[str], survivors: t
     verdicts = json.loads(RECHECK.read_text()) if RECHECK.exists() else {}
 
     def verdict(name: str) -> tuple[str, str]:
-        selected = sorted(t for t in tests.get(name.rsplit("__mutmut_", 1)[0], []) if seconds.get(t, 0) <= longest)
+        selected = [] if status[name] == "survived" else sorted(
+            t for t in tests.get(name.rsplit("__mutmut_", 1)[0], []) if seconds.get(t, 0) <= longest)
         selected += extra
         if not selected:
             return name, "no tests"
@@ -87,8 +89,9 @@ def recheck(status: dict[str, str], workers: int, extra: list[str], survivors: t
 
     # Suspicious first, then survivors of the package asked for, then timeouts (their tests are slow).
     rank = {"suspicious": 0, "survived": 1, "timeout": 2}
+    same = equivalents()
     todo = sorted((n for n, s in status.items() if n not in verdicts and (
-        s in RECHECKED or (survivors and s == "survived" and n.startswith(survivors)))),
+        s in RECHECKED or (survivors and s == "survived" and n.startswith(survivors) and n not in same))),
         key=lambda n: (rank[status[n]], n))
     with ThreadPoolExecutor(workers) as pool:
         for name, found in pool.map(verdict, todo):

@@ -194,8 +194,6 @@ class Completer:
         folder = Path(card["path"]).parent
         constants = read_pose_constants(folder, config, arrays=True)
         if constants is not None:
-            from scarp.model.numpy_runtime import NumpyScarp
-
             try:
                 network = NumpyScarp(config, read_weights(card["path"], arrays=True), constants)
                 network(_PROBE[: config.input_points][None])

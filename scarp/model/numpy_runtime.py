@@ -48,16 +48,16 @@ def _gather(values: np.ndarray, index: np.ndarray) -> np.ndarray:
 
 def _nearest(query: np.ndarray, points: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """The ``k`` nearest ``points`` (B, N, 3) of each ``query`` (B, M, 3), nearest first: indices
-    (B, M, k) and distances (B, M, k). From coordinate differences, one row at a time: (M, N, 3)
-    at once, where a batch would be (B, M, N, 3)."""
+    (B, M, k) and distances (B, M, k), from a KD-tree per cloud (faster here than a partial sort
+    of every distance)."""
+    from scipy.spatial import cKDTree
+
     k = min(k, points.shape[1])
     index = np.empty(query.shape[:2] + (k,), dtype=np.int64)
     distance = np.empty(query.shape[:2] + (k,), dtype=query.dtype)
     for row, (q, p) in enumerate(zip(query, points)):
-        squared = ((q[:, None] - p[None]) ** 2).sum(-1)
-        near = np.argpartition(squared, k - 1, axis=-1)[:, :k]
-        near = np.take_along_axis(near, np.take_along_axis(squared, near, -1).argsort(axis=-1, kind="stable"), -1)
-        index[row], distance[row] = near, np.sqrt(np.take_along_axis(squared, near, -1))
+        found, near = cKDTree(p).query(q, k=k)
+        index[row], distance[row] = np.reshape(near, (len(q), k)), np.reshape(found, (len(q), k))
     return index, distance
 
 
