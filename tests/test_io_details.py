@@ -359,3 +359,46 @@ def test_atomic_write_messages(tmp_path, monkeypatch):
     monkeypatch.setattr(tempfile, "mkstemp", full)
     with pytest.raises(ScarpError, match=rf"^{tmp_path / 'f.bin'}: cannot write there \(No space left on device\)$"):
         atomic_write(tmp_path / "f.bin", lambda stream: None)
+
+
+def test_format_and_point_messages_in_full(tmp_path, monkeypatch):
+    from scarp.io import FORMATS
+    from scarp.io.cloud import check_points
+    from scarp.io.formats import format_of
+
+    known = ", ".join(FORMATS)
+    with pytest.raises(ScarpError, match=rf"^a\.foo: unknown format 'foo'; scarp reads {known}$"):
+        format_of("a.foo", None)
+    with pytest.raises(ScarpError, match=r"^reading or writing '-' \(a pipe\) needs --format, e\.g\. --format ply$"):
+        format_of("-", None)
+    with pytest.raises(ScarpError, match=rf"^noext: has no extension; pass --format \({known}\)$"):
+        format_of("noext", None)
+    assert format_of("-", ".PLY").name == "ply" and format_of("x.dat", "XYZ").name == "xyz"
+    with pytest.raises(ScarpError, match=r"^c: expected \(N, 3\) points, got an array of shape \(3,\)$"):
+        check_points(np.zeros(3), "c")
+    with pytest.raises(ScarpError, match=r"^c: 2 point\(s\) have NaN or Inf coordinates; remove them first$"):
+        check_points(np.array([[np.nan, 0, 0], [0, np.inf, np.nan], [0, 0, 0]]), "c")
+    assert check_points(np.zeros((1, 3)), "c").shape == (1, 3)
+    assert check_points(np.zeros((2, 3), dtype=int), "c").dtype == np.float64
+    _stdin(monkeypatch, b"")
+    with pytest.raises(ScarpError, match=r"^<stdin>: nothing arrived on stdin$"):
+        read_points("-", format="xyz")
+    _stdin(monkeypatch, b"1 2\n")
+    with pytest.raises(ScarpError, match=r"^<stdin>: rows have 2 column\(s\)"):
+        read_points("-", format="xyz")
+
+
+def _stdin(monkeypatch, data: bytes) -> None:
+    import sys
+
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(data)))
+
+
+def test_extras_of_another_length_are_refused_by_name(tmp_path):
+    path = tmp_path / "c.npz"
+    np.savez(path, points=np.zeros((4, 3)), normals=np.zeros((3, 3)))
+    with pytest.raises(ScarpError, match=rf"^{path}: normals have shape \(3, 3\) but points have \(4, 3\)$"):
+        read_points(path)
+    np.savez(path, points=np.zeros((4, 3)), colors=np.zeros((5, 3), dtype=np.uint8))
+    with pytest.raises(ScarpError, match=rf"^{path}: colours have shape \(5, 3\) but points have \(4, 3\)$"):
+        read_points(path)

@@ -10,3 +10,7 @@ $R --survivors-of scarp.geometry.registration --survivors-of scarp.geometry.tran
 $R --survivors-of scarp.io --extra tests/test_io_details.py
 $R --survivors-of scarp.metrics --extra tests/test_metric_files.py --extra tests/test_emd_reference.py --extra tests/test_conventions.py --extra tests/test_metrics.py
 $R --survivors-of scarp.geometry.free_space --extra "tests/test_free_space.py::test_only_rays_within_reach_of_a_point_can_show_it_to_be_in_front" --extra "tests/test_free_space.py::test_points_behind_the_camera_and_views_without_evidence_contradict_nothing" --extra "tests/test_free_space.py::test_float32_clouds_are_judged_as_float64_ones"
+# Written after the io survivors' recheck: their messages in full (remove the names' verdicts first).
+$R --survivors-of scarp.io.formats --survivors-of scarp.io.cloud \
+  --extra tests/test_io_details.py::test_format_and_point_messages_in_full \
+  --extra tests/test_io_details.py::test_extras_of_another_length_are_refused_by_name
