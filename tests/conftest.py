@@ -16,6 +16,13 @@ def rng():
     return np.random.default_rng(1234)
 
 
+def feed_stdin(monkeypatch, data: bytes) -> None:
+    """Make ``data`` what the code under test reads from stdin."""
+    import io
+
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(data)))
+
+
 def run_scarp(*args: str, stdin: bytes | None = None, cwd: Path | None = None) -> subprocess.CompletedProcess:
     """Run the CLI as a user would, in a fresh process."""
     return subprocess.run([sys.executable, "-m", "scarp_cli.main", *args], input=stdin, capture_output=True,

@@ -181,25 +181,24 @@ def test_categories_narrow_auto_to_the_named_ones(tmp_path):
         assert done.returncode == 2 and "--categories" in done.stderr.decode(), bad
 
 
+def _two_walls():
+    """Seen points of a wall at z = 2 left of u = 0 and one at z = 1 right of it, 48 x 48 pixels."""
+    u, v = np.meshgrid(np.linspace(-0.3, 0.3, 48), np.linspace(-0.3, 0.3, 48))
+    depth = np.where(u < 0, 2.0, 1.0)
+    return np.stack([u * depth, v * depth, depth], axis=-1).reshape(-1, 3)
+
+
 def test_only_rays_within_reach_of_a_point_can_show_it_to_be_in_front():
     # A wall at z = 2 seen left of u = 0 and a nearer one at z = 1 right of it, on a 48 x 48 pixel
     # grid. A point at z = 1.5 on a ray two pixels left of the step lies in front of the far wall:
     # the rays within 1.5 pixels of it all hit that wall, so it is free space; the near wall's rays,
     # two pixels off, must not hide it.
-    u, v = np.meshgrid(np.linspace(-0.3, 0.3, 48), np.linspace(-0.3, 0.3, 48))
-    depth = np.where(u < 0, 2.0, 1.0)
-    seen = np.stack([u * depth, v * depth, depth], axis=-1).reshape(-1, 3)
-    column = np.flatnonzero(u[0] < 0)[-2]
-    ray = np.array([u[24, column], v[24, column], 1.0])
+    seen = _two_walls()
+    u = np.linspace(-0.3, 0.3, 48)
+    ray = np.array([u[np.flatnonzero(u < 0)[-2]], u[24], 1.0])
     points = np.stack([1.5 * ray, 2.5 * ray])
     agree = free_space_agreement(points, seen, np.zeros(3))
     assert agree.tolist() == [False, True]
-
-
-def _two_walls():
-    u, v = np.meshgrid(np.linspace(-0.3, 0.3, 48), np.linspace(-0.3, 0.3, 48))
-    depth = np.where(u < 0, 2.0, 1.0)
-    return np.stack([u * depth, v * depth, depth], axis=-1).reshape(-1, 3)
 
 
 def test_points_behind_the_camera_and_views_without_evidence_contradict_nothing():

@@ -5,6 +5,7 @@ import io
 import numpy as np
 import pytest
 
+from conftest import feed_stdin
 from scarp.errors import ScarpError
 from scarp.io import read_bytes, read_mesh, read_points, write_points
 from scarp.io.arrays import read_npy, read_npz
@@ -380,18 +381,12 @@ def test_format_and_point_messages_in_full(tmp_path, monkeypatch):
         check_points(np.array([[np.nan, 0, 0], [0, np.inf, np.nan], [0, 0, 0]]), "c")
     assert check_points(np.zeros((1, 3)), "c").shape == (1, 3)
     assert check_points(np.zeros((2, 3), dtype=int), "c").dtype == np.float64
-    _stdin(monkeypatch, b"")
+    feed_stdin(monkeypatch, b"")
     with pytest.raises(ScarpError, match=r"^<stdin>: nothing arrived on stdin$"):
         read_points("-", format="xyz")
-    _stdin(monkeypatch, b"1 2\n")
+    feed_stdin(monkeypatch, b"1 2\n")
     with pytest.raises(ScarpError, match=r"^<stdin>: rows have 2 column\(s\)"):
         read_points("-", format="xyz")
-
-
-def _stdin(monkeypatch, data: bytes) -> None:
-    import sys
-
-    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(data)))
 
 
 def test_extras_of_another_length_are_refused_by_name(tmp_path):

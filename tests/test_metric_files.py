@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from conftest import feed_stdin
 from scarp.errors import ScarpError
 from scarp.io import read_points, write_points
 from scarp.io.tables import write_table
@@ -259,25 +260,20 @@ def test_match_folders_skips_folders_with_a_cloud_suffix(tmp_path, rng):
 def equal_pair(tmp_path, rng, monkeypatch):
     """Two clouds of 30 points: the first arrives on stdin as .xyz text (its format given, as a
     pipe needs), the second is a file."""
-    import io
-    import sys
-
     x, y = rng.normal(size=(30, 3)), rng.normal(size=(30, 3)) + 0.2
     write_points(tmp_path / "a.xyz", x, dtype="float64")
     write_points(tmp_path / "b.xyz", y, dtype="float64")
-    data = (tmp_path / "a.xyz").read_bytes()
-    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(data)))
+    feed_stdin(monkeypatch, (tmp_path / "a.xyz").read_bytes())
     return "-", str(tmp_path / "b.xyz"), x, y
 
 
 def test_emd_files_approximates_only_when_asked(equal_pair, monkeypatch):
-    import io
     import sys
 
     a, b, x, y = equal_pair
     data = sys.stdin.buffer.getvalue()
     exact = emd_files(a=a, b=b, format="xyz")
-    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(data)))
+    feed_stdin(monkeypatch, data)
     approx = emd_files(a=a, b=b, format="xyz", approximate=True)
     assert exact["exact"] is True and approx["exact"] is False
     assert approx["lower"] > 0 and approx["lower"] <= exact["emd"] <= approx["upper"]
@@ -322,16 +318,13 @@ def test_dcd_default_temperature_is_a_thousand(rng):
 
 
 def test_chamfer_files_defaults_and_the_second_input_on_stdin(tmp_path, rng, monkeypatch):
-    import io
-    import sys
-
     from scarp.metrics import chamfer_distance
     from scarp.metrics.report import DEFINITIONS
 
     x, y = rng.normal(size=(40, 3)), rng.normal(size=(25, 3)) + 0.3
     write_points(tmp_path / "a.xyz", x, dtype="float64")
     write_points(tmp_path / "b.xyz", y, dtype="float64")
-    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO((tmp_path / "b.xyz").read_bytes())))
+    feed_stdin(monkeypatch, (tmp_path / "b.xyz").read_bytes())
     result = chamfer_files(a=str(tmp_path / "a.xyz"), b="-", format="xyz")
     x, y = (read_points(tmp_path / name).points for name in ("a.xyz", "b.xyz"))
     assert result["cd"] == pytest.approx(chamfer_distance(x, y, norm=2), rel=1e-12)

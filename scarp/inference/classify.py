@@ -65,22 +65,16 @@ class Classifier:
         config = ClassifierConfig.from_dict(card.get("config") or card["model"])
         try:
             model = NumpyClassifier(config, read_weights(card["path"], arrays=True))
-            logits = model(np.random.default_rng(0).normal(size=(1, 2 * config.neighbours, 3)))
-        except (KeyError, ValueError, IndexError) as error:
+        except (KeyError, ValueError) as error:
             raise ScarpError(f"{card['path']}: does not fit the config of its card ({one_line(error)})") from None
-        if logits.shape != (1, len(config.categories)):
-            raise ScarpError(f"{card['path']}: does not fit the config of its card (it gives {logits.shape[1]} "
-                             f"classes for {len(config.categories)} categories)")
         return cls(model, card)
 
     def probabilities(self, inputs: np.ndarray, batch: int = 256) -> np.ndarray:
         """Class probabilities (B, C), in :attr:`categories` order, of network inputs (B, P, 3)."""
-        out = []
-        for k in range(0, len(inputs), batch):
-            logits = self.model(np.asarray(inputs[k:k + batch], dtype=np.float32)).astype(np.float64)
-            exp = np.exp(logits - logits.max(axis=1, keepdims=True))
-            out.append(exp / exp.sum(axis=1, keepdims=True))
-        return np.concatenate(out)
+        from scarp.model.numpy_runtime import softmax
+
+        return np.concatenate([softmax(self.model(np.asarray(inputs[k:k + batch], dtype=np.float32)).astype(np.float64),
+                                       axis=1) for k in range(0, len(inputs), batch)])
 
 
 class AutoCompleter:

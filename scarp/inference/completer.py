@@ -41,9 +41,6 @@ from scarp.geometry.free_space import CAMERA_ORIGIN
 from scarp.model.numpy_runtime import NumpyScarp, farthest_point_indices
 
 MIN_POINTS = 64
-_PROBE = np.random.default_rng(0).normal(size=(4096, 3)).astype(np.float32)
-"""A cloud that a model of any input size runs on once as it loads: weights that do not fit their
-config fail there, with a message, rather than on the user's first cloud."""
 TRAINING_VIEW_POINTS = 1024
 """Points of a training view, for models whose card does not say."""
 
@@ -196,8 +193,7 @@ class Completer:
         if constants is not None:
             try:
                 network = NumpyScarp(config, read_weights(card["path"], arrays=True), constants)
-                network(_PROBE[: config.input_points][None])
-            except (KeyError, ValueError, IndexError) as error:
+            except (KeyError, ValueError) as error:
                 raise ScarpError(f"{misfit} ({one_line(error)})") from None
             return cls(network, card["category"], card, refine=refine, clean=clean)
         from scarp.model import build_model

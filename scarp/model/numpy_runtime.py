@@ -21,6 +21,10 @@ from scarp.model.config import ClassifierConfig, ScarpConfig
 BATCH_NORM_EPS = 1e-5
 """torch's default ``eps`` of ``BatchNorm1d`` and ``BatchNorm2d``."""
 
+_PROBE = np.random.default_rng(0).normal(size=(4096, 3)).astype(np.float32)
+"""A cloud that each network runs on once as it is built: weights that do not fit the config fail
+there (ValueError), rather than on the user's first cloud."""
+
 SMOOTH = float(np.float32(1.14136) * np.exp(np.float32(2.0)))
 """e3nn's smooth basis normalisation, 1.14136 e², in float32 as e3nn computes it."""
 
@@ -73,9 +77,21 @@ def _leaky(x: np.ndarray) -> np.ndarray:
     return np.where(x > 0, x, 0.2 * x)
 
 
-def _softmax(x: np.ndarray, axis: int) -> np.ndarray:
+def softmax(x: np.ndarray, axis: int) -> np.ndarray:
+    """exp(x) normalised to sum 1 along ``axis``, shifted by the maximum first."""
     e = np.exp(x - x.max(axis=axis, keepdims=True))
     return e / e.sum(axis=axis, keepdims=True)
+
+
+def _probe(run, shape: tuple[int, ...], key: str | None) -> None:
+    """Run a network once; a missing or misshapen weight raises ValueError with what went wrong."""
+    try:
+        out = run()
+    except (KeyError, ValueError, IndexError) as error:
+        raise ValueError(f"{type(error).__name__}: {error}") from None
+    out = out[key] if key else out
+    if out.shape != shape:
+        raise ValueError(f"it gives {out.shape} where its config promises {shape}")
 
 
 class _Arrays:
@@ -205,6 +221,11 @@ class NumpyScarp:
         self.shape = None if config.features == "pose" else self._pointnet(arrays)
         self.fusion = [_linear(arrays, "fusion.0"), _linear(arrays, "fusion.2")]
         self.generator = self._generator(arrays)
+        _probe(lambda: self(_PROBE[: config.input_points][None]), (1, self.output_points, 3), "output")
+
+    @property
+    def output_points(self) -> int:
+        return int(np.prod(self.config.generator_degrees))
 
     @staticmethod
     def _pointnet(arrays: _Arrays) -> dict:
@@ -269,7 +290,7 @@ class NumpyScarp:
             neighbours, _ = _nearest(target, source, self.config.neighbours)
             features = convolution(features, source, target, neighbours)
             source = target
-        weights = _softmax(_apply(features[..., : self.config.pose_widths[0]], self.score), axis=1)
+        weights = softmax(_apply(features[..., : self.config.pose_widths[0]], self.score), axis=1)
         pooled = np.einsum("bph,bpd->bhd", weights, features)
         up2 = _apply(pooled[:, 0], self.heads["up"])
         vectors = _apply(pooled[:, 1:4], self.heads["vectors"]).reshape(-1, 3, 3, 3)
@@ -365,6 +386,7 @@ class NumpyClassifier:
         self.points = [_linear(arrays, f"points.{2 * k}") for k in range(len(config.widths))]
         self.head = [_linear(arrays, "head.0"), _linear(arrays, "head.3")]
         self.dtype = arrays.dtype
+        _probe(lambda: self(_PROBE[: 2 * config.neighbours][None]), (1, len(config.categories)), None)
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
         scale, shift = self.scale
