@@ -87,6 +87,7 @@ def data_from_meshes_command(
     out: Annotated[str, typer.Option("--out", help="Dataset folder to create.")],
     up: Annotated[str, typer.Option("--up", help="The meshes' up axis: z, or y (turned to +z).")] = "z",
     y_up: Annotated[Optional[list[str]], typer.Option("--y-up", help="Meshes whose file name matches this glob are y-up whatever --up says (repeat for more).")] = None,
+    turn: Annotated[Optional[list[str]], typer.Option("--turn", help="GLOB=DEGREES: meshes whose file name matches GLOB are turned that far about the up axis (counter-clockwise seen from above) to bring their front to +x (repeat for more; the first match counts).")] = None,
     views: Annotated[int, typer.Option("--views", help="Views per mesh.")] = 4,
     split: Annotated[str, typer.Option("--split", help="Split the records go to.")] = "test",
     seed: Annotated[int, typer.Option("--seed", help="Seed of poses and views.")] = 0,
@@ -100,6 +101,7 @@ def data_from_meshes_command(
     dropout: DropoutOpt = 0.0,
     flying: FlyingOpt = 0.0,
     stray: StrayOpt = 0.0,
+    stretch: Annotated[float, typer.Option("--stretch", help="Shape augmentation for training data: each view sees the mesh scaled along each canonical axis by a log-uniform factor in [1/S, S] (1: as it is).")] = 1.0,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a non-empty --out.")] = False,
 ) -> None:
     """Normalise a folder of meshes to the canonical convention and record partial views of each.
@@ -114,8 +116,10 @@ def data_from_meshes_command(
                         dropout=dropout, flying=flying, stray=stray)
     with counting_progress(f"meshes {category}") as progress:
         task = progress.add_task("meshes", total=None)
-        meta = from_meshes(folder=folder, category_name=category, out=out, up=up, y_up=y_up or (), views=views,
-                           seed=seed, split=split, view=view, workers=_workers(workers), overwrite=overwrite,
+        meta = from_meshes(folder=folder, category_name=category, out=out, up=up, y_up=y_up or (), turn=turn or (),
+                           views=views,
+                           seed=seed, split=split, view=view, stretch=stretch, workers=_workers(workers),
+                           overwrite=overwrite,
                            progress=lambda k: progress.advance(task, k))
     say(f"wrote {out}: {len(meta['recipe']['files'])} meshes, " +
          ", ".join(f"{k} {v}" for k, v in meta["counts"].items()))

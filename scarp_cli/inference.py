@@ -76,6 +76,7 @@ def complete_command(
     gravity: GravityOpt = True,
     viewpoint: ViewpointOpt = "auto",
     categories: CategoriesOpt = None,
+    min_confidence: Annotated[float, typer.Option("--min-confidence", help="Write the scan unchanged where the completion's confidence (0-1: how well it agrees with the observed points and the space the camera saw to be empty; in the --pose-json file; none without a viewpoint) is below this. Completions below 0.5 are reported on stderr in any case.")] = 0.0,
 ) -> None:
     """Complete partial point clouds: the whole object, in the pose and units it was observed in.
 
@@ -96,9 +97,9 @@ def complete_command(
 
         if out is None:
             raise ScarpError("--scene writes a folder per scene; give it with -o FOLDER")
-        if ray or pose_json or skip_existing or not clean or categories:
+        if ray or pose_json or skip_existing or not clean or categories or min_confidence:
             raise ScarpError("--scene does not take --ray, --pose-json (scene.json has every pose), "
-                             "--skip-existing, --no-clean or --categories")
+                             "--skip-existing, --no-clean, --categories or --min-confidence")
         with counting_progress("scene") as progress:
             task = progress.add_task("scene", total=total)
             summary = complete_scenes(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
@@ -113,7 +114,8 @@ def complete_command(
                                  observed=observed, format=format, pose_json=pose_json,
                                  skip_existing=skip_existing, overwrite=overwrite, glob=glob, sample=sample,
                                  workers=workers, jobs=jobs, refine=refine, clean=clean, ray=ray,
-                                 viewpoint=viewpoint, among=_categories(categories), progress=lambda k: progress.advance(task, k))
+                                 viewpoint=viewpoint, among=_categories(categories), min_confidence=min_confidence,
+                                 progress=lambda k: progress.advance(task, k))
     _finish_batch(summary, "completed")
 
 
@@ -123,7 +125,7 @@ def pose_command(
     inputs: Annotated[list[str], typer.Argument(help="Files, folders (recursive) or '-' for stdin.")],
     category: CategoryOpt = "auto",
     weights: WeightsOpt = None,
-    json_out: Annotated[bool, typer.Option("--json", help="One JSON object per input: file rotation quaternion translation scale matrix category score.")] = False,
+    json_out: Annotated[bool, typer.Option("--json", help="One JSON object per input: file rotation quaternion translation scale matrix category probability score free_space confidence.")] = False,
     format: FormatOpt = None,
     glob: GlobOpt = "*",
     sample: SampleOpt = None,
@@ -161,7 +163,9 @@ def pose_command(
             w, x, y, z = record["quaternion"]
             t = record["translation"]
             which = f"\tobject {record['id']}" if "id" in record else ""
-            print(f"{record['file']}{which}\t{record['category']}\tscore {record['score']:.3f}\tscale {record['scale']:.6g}"
+            print(f"{record['file']}{which}\t{record['category']}\tscore {record['score']:.3f}"
+                  + ("" if record["confidence"] is None else f"\tconfidence {record['confidence']:.3f}")
+                  + f"\tscale {record['scale']:.6g}"
                   f"\tt ({t[0]:.6g}, {t[1]:.6g}, {t[2]:.6g})\tq ({w:.4f}, {x:.4f}, {y:.4f}, {z:.4f})", flush=True)
     _finish_batch(summary, "posed")
 

@@ -41,6 +41,8 @@ def train_command(
     init: Annotated[Optional[str], typer.Option("--init", help="Fine-tune: start a new run from these weights of the same kind (a run folder, or weights/<category>.json); their config is kept.")] = None,
     keep_best: Annotated[bool, typer.Option("--keep-best", help="Write the weights of the validation with the lowest posed CD (the --init weights and the last step included) as model.safetensors, not the last ones.")] = False,
     val_every: Annotated[int, typer.Option("--val-every", help="Validate every this many steps.")] = 200,
+    val_samples: Annotated[int, typer.Option("--val-samples", help="Validate on the first this many validation records (those of --data first, then of each --mix).")] = 128,
+    mix: Annotated[Optional[list[str]], typer.Option("--mix", help="New runs: another dataset of the category (e.g. `scarp data from-meshes --split train` views of real meshes) whose train and val records join --data's; record counts set the ratio (repeat for more).")] = None,
 ) -> None:
     """Train SCARP (or a baseline) on a dataset: checkpoints every 2 minutes, resumable, one JSON line per logged step."""
     if device not in ("cpu", "cuda"):
@@ -53,7 +55,7 @@ def train_command(
     config = ScarpConfig(rotation_head=rotation_head, features=features)
     options = TrainOptions(batch=batch, lr=lr, max_minutes=max_minutes, cpu_minutes=cpu_minutes, max_steps=max_steps,
                            seed=seed, device=device, posed_weight=posed_weight, target=target, keep_best=keep_best,
-                           val_every=val_every)
+                           val_every=val_every, val_samples=val_samples)
     columns = (TextColumn("step {task.completed}"), BarColumn(), TimeElapsedColumn(), TextColumn("{task.description}"))
     with Progress(*columns, console=stderr_console()) as progress:
         task = progress.add_task("", total=max_steps or None)
@@ -64,7 +66,7 @@ def train_command(
             progress.update(task, completed=step, description=text)
 
         result = train(data=data, out=out, category=category, kind=baseline or "scarp", config=config,
-                       options=options, resume=resume, init=init, progress=report)
+                       options=options, resume=resume, init=init, mix=mix or (), progress=report)
     pose = f", median z-axis error {result['z_median_deg']:.1f} deg" if "z_median_deg" in result else ""
     kept = f" (kept step {result['kept_step']})" if result["kept_step"] != result["step"] else ""
     say(f"step {result['step']}{kept}: validation posed CD x10^3 {result['posed_cd_x1e3']:.4g}{pose}; "
@@ -146,18 +148,22 @@ def train_classifier_command(
     max_minutes: Annotated[float, typer.Option("--max-minutes", help="Stop after the epoch that passes this wall-clock budget.")] = 30.0,
     per_category: Annotated[int, typer.Option("--per-category", help="Training views drawn of each category (0: all).")] = 4800,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the draws and the initialisation.")] = 0,
+    lr: Annotated[float, typer.Option("--lr", help="Adam learning rate (cosine-annealed over the epochs).")] = 1e-3,
+    init: Annotated[Optional[str], typer.Option("--init", help="Fine-tune this classifier (a card, e.g. weights/classifier.json, or a run folder) instead of starting from random weights.")] = None,
 ) -> None:
     """Train the category classifier that lets `--category auto` run one model per file.
 
     It learns from the training views of the datasets, prepared as `scarp complete` prepares its
-    inputs, and keeps the epoch with the best validation accuracy.
+    inputs, and keeps the epoch with the best validation accuracy. Views of meshes (`scarp data
+    from-meshes --split train`) may join the generated datasets of their category.
     """
     from scarp.train.classify import train_classifier
 
     with counting_progress("epoch") as progress:
         task = progress.add_task("epoch", total=epochs)
         best = train_classifier(data=data, out=out, epochs=epochs, max_minutes=max_minutes, per_category=per_category,
-                                seed=seed, progress=lambda epoch, row: progress.update(task, completed=epoch))
+                                seed=seed, lr=lr, init=init,
+                                progress=lambda epoch, row: progress.update(task, completed=epoch))
     say(f"epoch {best['epoch']}: validation accuracy {best['val_accuracy']:.4f}; model in {out}/model.safetensors")
 
 

@@ -89,6 +89,35 @@ def test_training_export_and_confusion(datasets, tmp_path):
     assert probabilities.shape == (5, 2) and np.allclose(probabilities.sum(axis=1), 1)
 
 
+def test_fine_tune_starts_from_its_init(datasets, tmp_path):
+    from scarp.errors import ScarpError
+    from scarp.inference.classify import Classifier
+    from scarp.inference.weights import read_weights, sha256_of
+    from scarp.data.synth import Recipe, synthesize
+    from scarp.data.views import ViewConfig
+    from scarp.train.classify import confusion_matrix, train_classifier
+
+    train_classifier(data=datasets, out=tmp_path / "first", epochs=2, batch=8)
+    start = Classifier.load(tmp_path / "first")
+    # Data in the other order: the fine-tune keeps the init's class order.
+    best = train_classifier(data=datasets[::-1], out=tmp_path / "tuned", epochs=1, batch=8, init=tmp_path / "first")
+    rows = [json.loads(line) for line in (tmp_path / "tuned" / "log.jsonl").read_text().splitlines()]
+    assert [row["epoch"] for row in rows] == [0, 1]
+    # Epoch 0 is the init as it is, scored on the same validation views.
+    assert rows[0]["val_accuracy"] == confusion_matrix(model=start, data=datasets, split="val")["accuracy"]
+    assert best["val_accuracy"] == max(row["val_accuracy"] for row in rows)
+    if best["epoch"] == 0:
+        tuned = read_weights(tmp_path / "tuned" / "model.safetensors")
+        assert all(torch.equal(tuned[name], tensor)
+                   for name, tensor in read_weights(tmp_path / "first" / "model.safetensors").items())
+    config = json.loads((tmp_path / "tuned" / "config.json").read_text())
+    assert config["model"]["categories"] == start.categories
+    assert config["init"]["sha256"] == sha256_of(tmp_path / "first" / "model.safetensors")
+    synthesize(recipe=Recipe(category="can", n=10, view=ViewConfig(n_partial=128, n_full=256)), out=tmp_path / "can")
+    with pytest.raises(ScarpError, match="knows mug, bowl, but the data holds mug, can;"):
+        train_classifier(data=[datasets[0], str(tmp_path / "can")], out=tmp_path / "other", init=tmp_path / "first")
+
+
 def test_training_refuses_one_category_twice(datasets, tmp_path):
     from scarp.errors import ScarpError
     from scarp.train.classify import train_classifier

@@ -184,6 +184,9 @@ def test_from_meshes_normalises(tmp_path):
     box.export(folder / "box.obj")
     meta = from_meshes(folder=folder, category_name="can", out=tmp_path / "real", views=3, up="y")
     assert meta["counts"]["test"] == 3
+    digest = hashlib.sha256((folder / "box.obj").read_bytes()).hexdigest()
+    assert meta["recipe"]["sha256"] == [digest]
+    assert meta["recipe"]["list_sha256"] == hashlib.sha256(f"{digest}  box.obj\n".encode()).hexdigest()
     data = load_split(tmp_path / "real", "test")
     full = data["full"][0].astype(np.float64)
     assert np.linalg.norm(full, axis=1).max() <= 1 + 1e-6
@@ -199,6 +202,65 @@ def test_from_meshes_normalises(tmp_path):
     sources = [json.loads(p)["source"] for p in mixed["params"]]
     heights = {name: np.ptp(full[:, 2]) for name, full in zip(sources, mixed["full"].astype(np.float64))}
     assert heights["box.obj"] > heights["tall_y.obj"]
+
+
+def test_from_meshes_turns_matching_meshes_about_up(tmp_path):
+    import trimesh
+
+    from scarp.data.synth import record_mesh
+
+    folder = tmp_path / "meshes"
+    folder.mkdir()
+    # A wedge longer along y whose thick end is at -y: turned by +90 degrees, the thick end is at +x.
+    wedge = trimesh.Trimesh([[0, -2, 0], [1, -2, 0], [0, 2, 0], [0, -2, 1]],
+                            [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    wedge.export(folder / "side.obj")
+    wedge.export(folder / "kept.obj")
+    meta = from_meshes(folder=folder, category_name="can", out=tmp_path / "t", views=1, turn=["side*=90"])
+    data = load_split(tmp_path / "t", "test")
+    for full, params in zip(data["full"].astype(np.float64), data["params"]):
+        extent = np.ptp(full, axis=0)
+        info = json.loads(params)
+        if info["source"] == "side.obj":
+            assert info["turn"] == 90.0 and extent[0] > 2 * extent[1]
+            vertices, _ = record_mesh(meta, 0, str(params))
+            # The thick end's three corners are the ones furthest along +x.
+            assert np.isclose(vertices[:, 0], vertices[:, 0].max()).sum() == 3
+            np.testing.assert_allclose(np.abs(vertices).max(axis=0), np.abs(full).max(axis=0), atol=0.05)
+        else:
+            assert "turn" not in info and extent[1] > 2 * extent[0]
+    with pytest.raises(ScarpError, match="--turn takes GLOB=DEGREES"):
+        from_meshes(folder=folder, category_name="can", out=tmp_path / "bad", turn=["side*"])
+
+
+def test_from_meshes_stretch(tmp_path):
+    import trimesh
+
+    from scarp.data.synth import record_mesh
+
+    folder = tmp_path / "meshes"
+    folder.mkdir()
+    trimesh.creation.box(extents=(2.0, 2.0, 2.0)).export(folder / "cube.obj")
+    meta = from_meshes(folder=folder, category_name="can", out=tmp_path / "s", views=4, stretch=2.0)
+    data = load_split(tmp_path / "s", "test")
+    shapes = set()
+    for full, params in zip(data["full"].astype(np.float64), data["params"]):
+        factors = np.array(json.loads(params)["stretch"])
+        assert np.all((factors >= 0.5) & (factors <= 2.0))
+        # The cube's extents follow the factors, back at unit radius.
+        np.testing.assert_allclose(np.ptp(full, axis=0) / np.ptp(full, axis=0).max(), factors / factors.max(),
+                                   atol=0.03)
+        assert np.linalg.norm(full, axis=1).max() <= 1 + 1e-6
+        vertices, _ = record_mesh(meta, 0, str(params))
+        np.testing.assert_allclose(np.abs(vertices).max(axis=0), np.abs(full).max(axis=0), atol=0.03)
+        shapes.add(tuple(factors))
+    assert len(shapes) == 4
+    # The stretch draws apart from the poses: the same seed sees the cube from the same poses.
+    from_meshes(folder=folder, category_name="can", out=tmp_path / "p", views=4)
+    plain = load_split(tmp_path / "p", "test")
+    np.testing.assert_array_equal(plain["rotation"], data["rotation"])
+    with pytest.raises(ScarpError, match="--stretch must be at least 1"):
+        from_meshes(folder=folder, category_name="can", out=tmp_path / "bad", stretch=0.5)
 
 
 @pytest.mark.parametrize("kwargs,words", [

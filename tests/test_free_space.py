@@ -220,3 +220,41 @@ def test_float32_clouds_are_judged_as_float64_ones():
     narrow = free_space_agreement(points.astype(np.float32), seen.astype(np.float32), np.zeros(3, np.float32))
     assert np.array_equal(wide, narrow) and not wide.all()
     assert single_view(seen.astype(np.float32), np.zeros(3, np.float32)) == single_view(seen, np.zeros(3))
+
+
+def test_confidence_is_the_geometric_mean_of_score_and_free_space():
+    from scarp import Completer
+
+    points, _ = _camera_frame_view()
+    completer = Completer.from_pretrained("mug")
+    seen = completer.complete(points)
+    assert seen.confidence == pytest.approx(np.sqrt(seen.score * seen.free_space), rel=1e-12)
+    assert completer.complete(points, viewpoint=None).confidence is None
+
+
+def test_min_confidence_writes_the_scan_unchanged_and_says_so(tmp_path):
+    import json
+
+    from conftest import run_scarp
+
+    from scarp.io import read_points, write_points
+
+    points, _ = _camera_frame_view()
+    write_points(tmp_path / "view.ply", points.astype(np.float32))
+    given = read_points(tmp_path / "view.ply").points
+    outputs = {}
+    for threshold in ("0", "1"):
+        out = tmp_path / f"out{threshold}.ply"
+        done = run_scarp("complete", str(tmp_path / "view.ply"), "-o", str(out), "--category", "mug", "--pose-json",
+                         "--min-confidence", threshold)
+        assert done.returncode == 0, done.stderr.decode()
+        record = json.loads((tmp_path / f"out{threshold}.ply.pose.json").read_text())
+        outputs[threshold] = (read_points(out).points, record, done.stderr.decode())
+    points0, record0, _ = outputs["0"]
+    points1, record1, stderr1 = outputs["1"]
+    assert record0["written"] == "completion" and len(points0) > len(given)
+    assert record1["written"] == "scan" and np.array_equal(points1, given)
+    assert record0["confidence"] == record1["confidence"] < 1
+    assert f"low confidence {record1['confidence']:.2f}" in stderr1 and "wrote the scan unchanged" in stderr1
+    done = run_scarp("complete", str(tmp_path / "view.ply"), "--min-confidence", "1.5")
+    assert done.returncode == 2 and "--min-confidence must lie in [0, 1], not 1.5" in done.stderr.decode()

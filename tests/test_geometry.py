@@ -46,6 +46,29 @@ def _naive_icp(source, target, max_distance, iterations):
     return rotation, translation
 
 
+@pytest.mark.parametrize("case", ["general", "noisy", "reflected", "planar"])
+def test_kabsch_matches_scipy(case):
+    from scipy.spatial.transform import Rotation
+
+    from scarp.geometry.registration import kabsch
+
+    rng = np.random.default_rng(["general", "noisy", "reflected", "planar"].index(case))
+    a = rng.normal(size=(50, 3)) * [1.0, 0.6, 0.0 if case == "planar" else 0.3]
+    truth = Rotation.random(random_state=rng.integers(1 << 31)).as_matrix()
+    b = a @ truth.T
+    if case == "noisy":
+        b = b + rng.normal(scale=0.05, size=b.shape)
+    if case == "reflected":
+        b = b * [1.0, 1.0, -1.0]
+    a, b = a - a.mean(axis=0), b - b.mean(axis=0)
+    rotation = kabsch(a, b)
+    np.testing.assert_allclose(rotation @ rotation.T, np.eye(3), atol=1e-12)
+    assert np.linalg.det(rotation) == pytest.approx(1.0)
+    np.testing.assert_allclose(rotation, Rotation.align_vectors(b, a)[0].as_matrix(), atol=1e-9)
+    if case in ("general", "planar"):
+        np.testing.assert_allclose(rotation, truth, atol=1e-9)
+
+
 def test_icp_matches_a_naive_reference_and_recovers_a_known_motion():
     from scipy.spatial.transform import Rotation
 

@@ -176,6 +176,45 @@ def test_kd_tree_search_matches_a_dense_search_and_the_shape_loss_its_parts():
     assert torch.allclose(shape_loss(x, y), expected, rtol=1e-12)
 
 
+def test_training_mixes_datasets_of_one_category(tmp_path):
+    import trimesh
+
+    from scarp.data.records import load_split
+    from scarp.data.synth import Recipe, from_meshes, synthesize
+    from scarp.data.views import ViewConfig
+    from scarp.errors import ScarpError
+    from scarp.train.export import export_weights
+    from scarp.train.loop import TrainOptions, _Split, train
+
+    view = ViewConfig(n_partial=128, n_full=256)
+    synthesize(recipe=Recipe(category="can", n=20, view=view), out=tmp_path / "data")
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    trimesh.creation.cylinder(radius=0.3, height=1.0).export(meshes / "tin.obj")
+    from_meshes(folder=meshes, category_name="can", out=tmp_path / "tins", views=5, split="train", view=view)
+    split = _Split([tmp_path / "data", tmp_path / "tins"], "train", SMALL.input_points, "cpu")
+    generated, tins = load_split(tmp_path / "data", "train"), load_split(tmp_path / "tins", "train")
+    assert split.size == len(generated["scale"]) + 5
+    np.testing.assert_array_equal(split.full[-5:].numpy(), tins["full"])
+    np.testing.assert_allclose(split.rotation[:-5].numpy(), generated["rotation"], atol=1e-7)
+    # The mesh dataset has no val split: validation is the generated one's alone.
+    assert _Split([tmp_path / "data", tmp_path / "tins"], "val", SMALL.input_points, "cpu").size == \
+        len(load_split(tmp_path / "data", "val")["scale"])
+
+    options = TrainOptions(batch=4, max_steps=2, val_samples=4)
+    train(data=tmp_path / "data", out=tmp_path / "run", options=options, config=SMALL, mix=[str(tmp_path / "tins")])
+    saved = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert [entry["path"] for entry in saved["mix"]] == [str(tmp_path / "tins")]
+    card = export_weights(run=tmp_path / "run", evaluation=dict(category="can"), out=tmp_path / "w")
+    card = json.loads(card.read_text())
+    assert card["data"]["mixed"][0]["recipe"]["files"] == ["tin.obj"]
+    synthesize(recipe=Recipe(category="mug", n=10, view=view), out=tmp_path / "mugs")
+    with pytest.raises(ScarpError, match="holds mug records, not can"):
+        train(data=tmp_path / "data", out=tmp_path / "bad", options=options, config=SMALL, mix=[str(tmp_path / "mugs")])
+    with pytest.raises(ScarpError, match="--mix is for new runs"):
+        train(data=tmp_path / "data", out=tmp_path / "run", options=options, resume=True, mix=[str(tmp_path / "tins")])
+
+
 def test_default_config_fits_the_budget():
     model = Scarp(ScarpConfig())
     assert count_parameters(model) <= 8_000_000
@@ -275,7 +314,7 @@ def test_keep_best_ships_the_weights_of_the_best_validation(tmp_path):
     assert set(cds) == set(range(7)), "the --init weights (step 0) and every step are validated"
     assert result["kept_step"] == min(cds, key=cds.get)
     model, saved = load_run(tmp_path / "run")
-    kept = validate(model, _Split(data, "val", saved["model"]["input_points"], torch.device("cpu")), 4)
+    kept = validate(model, _Split([data], "val", saved["model"]["input_points"], torch.device("cpu")), 4)
     assert kept["posed_cd_x1e3"] == pytest.approx(min(cds.values()), rel=1e-5)
     if result["kept_step"] == 0:
         start = load_file(str(tmp_path / "start" / "model.safetensors"))
@@ -338,7 +377,7 @@ def test_auto_encoding_ablation_learns_the_canonical_view(tmp_path):
     naive = np.array([np.linalg.solve(records["rotation"][k], (p - records["translation"][k]) / records["scale"][k])
                       for p in records["partial"][k].astype(np.float64)])
     assert np.abs(canonical_partial(records)[k] - naive).max() < 1e-5
-    split = _Split(data, "train", SMALL.input_points, "cpu", target="partial")
+    split = _Split([data], "train", SMALL.input_points, "cpu", target="partial")
     assert split.full.shape == split.full_observed.shape == records["partial"].shape
 
     options = TrainOptions(batch=4, max_steps=1, val_samples=4, target="partial")

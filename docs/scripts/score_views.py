@@ -1,11 +1,12 @@
 """Score `--category auto` on views made by ../shared/eval/make_views.py, in one process.
 
-    python docs/scripts/score_views.py VIEWS [--viewpoint none] [--json]
+    python docs/scripts/score_views.py VIEWS [--viewpoint none] [--given] [--only c1,c2] [--json]
 
 The figure is the one ../shared/eval/score.py gives for what `scarp complete` writes (the
 completion followed by the observed points; CD-L2 x 10^3 in the true scale, against the scan's
 own), per category and as the mean of the category ratios, with the category `auto` named
-(rows: true category; columns: named).
+(rows: true category; columns: named). ``--given`` completes each folder with its own category's
+model instead (``--category <c>``); ``--only`` scores those category folders alone.
 """
 
 from __future__ import annotations
@@ -25,15 +26,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("views")
     parser.add_argument("--viewpoint", choices=("origin", "none"), default="origin")
+    parser.add_argument("--given", action="store_true")
+    parser.add_argument("--only")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    model = completers(category="auto", weights=None)[0]
-    classes = list(model.classifier.categories)
+    auto = completers(category="auto", weights=None)[0]
+    classes = list(auto.classifier.categories)
     viewpoint = np.zeros(3) if args.viewpoint == "origin" else None
     rows = {}
     for folder in sorted(p for p in Path(args.views).iterdir() if p.is_dir()):
+        if args.only and folder.name not in args.only.split(","):
+            continue
         truths = sorted(folder.glob("*.npz"))
         clouds = [read_points(t.with_suffix(".ply")).points for t in truths]
+        model = completers(category=folder.name, weights=None)[0] if args.given else auto
         results = model.complete(clouds, viewpoint=viewpoint)
         scan, output, named = [], [], [0] * len(classes)
         for truth, cloud, result in zip(truths, clouds, results):

@@ -8,6 +8,7 @@ seed alone (so splits share no shape), and view ``v`` of it draws from
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -229,17 +230,75 @@ def normalise_mesh(vertices: np.ndarray, faces: np.ndarray, *, up: str = "z") ->
     return vertices / np.linalg.norm(vertices, axis=1).max()
 
 
+def turn_mesh(vertices: np.ndarray, degrees: float) -> np.ndarray:
+    """(V, 3) canonical vertices turned by ``degrees`` about +z (counter-clockwise seen from above),
+    e.g. to bring a mesh's front to +x."""
+    angle = np.radians(degrees)
+    c, s = np.cos(angle), np.sin(angle)
+    return vertices @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]).T
+
+
+def parse_turns(turns: Sequence[str]) -> list[tuple[str, float]]:
+    """``GLOB=DEGREES`` entries as (glob, degrees) pairs."""
+    parsed = []
+    for entry in turns:
+        pattern, _, degrees = entry.rpartition("=")
+        try:
+            parsed.append((pattern, float(degrees)))
+        except ValueError:
+            pattern = ""
+        if not pattern:
+            raise ScarpError(f"--turn takes GLOB=DEGREES (e.g. 'kenney_*=-90'), not {entry!r}")
+    return parsed
+
+
+def stretch_mesh(vertices: np.ndarray, faces: np.ndarray, factors: Sequence[float]) -> np.ndarray:
+    """Scale a canonical mesh along its own axes, then bring it back to centroid 0 and unit max radius.
+
+    Args:
+        vertices: (V, 3) canonical vertices.
+        faces: (F, 3) indices.
+        factors: (3,) scale along x, y and z.
+
+    Returns:
+        (V, 3) vertices of the stretched shape, still in the canonical convention.
+    """
+    vertices = vertices * np.asarray(factors, dtype=np.float64)
+    vertices = vertices - area_centroid(vertices, faces)
+    return vertices / np.linalg.norm(vertices, axis=1).max()
+
+
+def stretch_factors(stretch: float, *, seed: int, index: int, view: int) -> list[float]:
+    """The (3,) axis scales of view ``view`` of mesh ``index``: each log-uniform in [1/stretch, stretch].
+
+    They draw from a stream of their own, so the poses and views of a dataset
+    made without stretching stay the same with it.
+    """
+    rng = np.random.default_rng(np.random.SeedSequence([seed, index, view, 1]))
+    return [round(float(f), 4) for f in np.exp(rng.uniform(-np.log(stretch), np.log(stretch), 3))]
+
+
 def _mesh_shard(task: tuple) -> int:
-    files, root, name, ups, views, seed, config, split, number, folder, first = task
+    files, root, name, ups, turns, views, seed, config, split, number, folder, first, stretch = task
     from scarp.io import read_mesh
 
     samples = []
-    for offset, (path, up) in enumerate(zip(files, ups)):
+    for offset, (path, up, turn) in enumerate(zip(files, ups, turns)):
         vertices, faces = read_mesh(path)
         vertices = normalise_mesh(vertices, faces, up=up)
-        params = json.dumps({"source": Path(path).relative_to(root).as_posix(), "up": up})
-        samples += _samples(vertices, faces, range(views), seed=seed, index=first + offset, config=config,
-                            name=name, params=params, seed_of_shape=first + offset)
+        source = {"source": Path(path).relative_to(root).as_posix(), "up": up}
+        if turn:
+            vertices = turn_mesh(vertices, turn)
+            source["turn"] = turn
+        if stretch == 1.0:
+            samples += _samples(vertices, faces, range(views), seed=seed, index=first + offset, config=config,
+                                name=name, params=json.dumps(source), seed_of_shape=first + offset)
+            continue
+        for v in range(views):
+            factors = stretch_factors(stretch, seed=seed, index=first + offset, view=v)
+            samples += _samples(stretch_mesh(vertices, faces, factors), faces, [v], seed=seed, index=first + offset,
+                                config=config, name=name, params=json.dumps({**source, "stretch": factors}),
+                                seed_of_shape=first + offset)
     write_shard(Path(folder) / split / f"shard-{number:05d}.npz", _stack(samples))
     return len(samples)
 
@@ -263,18 +322,31 @@ def record_mesh(meta: dict, shape_seed: int, params: str) -> tuple[np.ndarray, n
         raise ScarpError(f"{path}: the mesh of this dataset's records is gone (its path is relative to the "
                          "folder the dataset was made in; run from there)")
     vertices, faces = read_mesh(path)
-    return normalise_mesh(vertices, faces, up=info["up"]), faces
+    vertices = normalise_mesh(vertices, faces, up=info["up"])
+    if "turn" in info:
+        vertices = turn_mesh(vertices, info["turn"])
+    if "stretch" in info:
+        vertices = stretch_mesh(vertices, faces, info["stretch"])
+    return vertices, faces
 
 
 def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.PathLike, up: str = "z",
-                y_up: Sequence[str] = (), views: int = 4, seed: int = 0, split: str = "test",
-                view: ViewConfig | None = None, workers: int = 1, overwrite: bool = False, progress: Callable[[int], None] | None = None) -> dict:
+                y_up: Sequence[str] = (), turn: Sequence[str] = (), views: int = 4, seed: int = 0, split: str = "test",
+                view: ViewConfig | None = None, stretch: float = 1.0, workers: int = 1, overwrite: bool = False,
+                progress: Callable[[int], None] | None = None) -> dict:
     """Build records from every mesh under a folder (OBJ, STL, OFF, GLB, PLY with faces).
 
     Each mesh is normalised (:func:`normalise_mesh`) and seen ``views`` times.
     Its up axis is ``up``, or y where its file name matches a glob pattern of
-    ``y_up`` (folders that mix sources mix conventions). All records go to
+    ``y_up`` (folders that mix sources mix conventions). Its front is taken
+    as +x unless its name matches a ``GLOB=DEGREES`` entry of ``turn``: then
+    it is turned that far about +z first (the first match counts). All records go to
     one split (``test`` by default: real objects are for evaluation).
+    ``stretch`` > 1 augments the shapes of training data: each view sees the
+    mesh scaled along its canonical axes (:func:`stretch_factors`, recorded in
+    the record's ``params``); the full points are of the stretched shape.
+    The recipe in ``meta.json`` keeps each file's sha256 and ``list_sha256``,
+    that of the list ``sha256sum`` prints for the files in the folder.
     """
     info = category(category_name)
     view = (view or ViewConfig()).check()
@@ -282,6 +354,8 @@ def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.
         raise ScarpError(f"--views must be at least 1, not {views}")
     if split not in SPLITS:
         raise ScarpError(f"--split must be one of {', '.join(SPLITS)}, not {split!r}")
+    if not stretch >= 1.0:
+        raise ScarpError(f"--stretch must be at least 1 (1: the meshes as they are), not {stretch}")
     root = Path(folder)
     if not root.is_dir():
         raise ScarpError(f"{folder}: is not a folder of meshes")
@@ -289,16 +363,22 @@ def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.
     if not files:
         raise ScarpError(f"{folder}: holds no mesh files (.obj .stl .off .glb .ply)")
     ups = ["y" if any(fnmatch(p.name, pattern) for pattern in y_up) else up for p in files]
+    turn_rules = parse_turns(turn)
+    turns = [next((degrees for pattern, degrees in turn_rules if fnmatch(p.name, pattern)), 0.0) for p in files]
     target = _prepare(out, overwrite)
     per_shard = max(1, 256 // views)
-    tasks = [(files[k:k + per_shard], root, category_name, ups[k:k + per_shard], views, seed, view, split,
-              k // per_shard, str(target), k) for k in range(0, len(files), per_shard)]
+    tasks = [(files[k:k + per_shard], root, category_name, ups[k:k + per_shard], turns[k:k + per_shard], views,
+              seed, view, split,
+              k // per_shard, str(target), k, float(stretch)) for k in range(0, len(files), per_shard)]
     _run(tasks, _mesh_shard, workers, progress)
+    digests = [hashlib.sha256(p.read_bytes()).hexdigest() for p in files]
+    listing = "".join(f"{digest}  {p.relative_to(root).as_posix()}\n" for p, digest in zip(files, digests))
     meta = dict(format="scarp-records/1", source="meshes", scarp=__version__, category=category_name,
                 kind=info.kind, symmetry=info.symmetry,
                 counts={s: (len(files) * views if s == split else 0) for s in SPLITS},
                 recipe=dict(folder=str(folder), files=[p.relative_to(root).as_posix() for p in files], up=up,
-                            y_up=list(y_up), views=views, seed=seed, view=view.to_dict()))
+                            y_up=list(y_up), turn=list(turn), views=views, seed=seed, stretch=float(stretch),
+                            view=view.to_dict(),
+                            sha256=digests, list_sha256=hashlib.sha256(listing.encode()).hexdigest()))
     _write_meta(target, meta)
     return meta
-

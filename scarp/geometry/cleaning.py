@@ -72,7 +72,8 @@ def fit_plane(points: np.ndarray, *, threshold: float, rng: np.random.Generator,
     Returns:
         ``plane`` (4,) as ``(n, d)`` with unit ``n``, and ``inliers`` (N,) bool.
     """
-    triples = points[np.stack([rng.choice(len(points), 3, replace=False) for _ in range(iterations)])]
+    # Drawn with replacement, in one call: a triple that repeats a point has no normal and is skipped.
+    triples = points[rng.integers(len(points), size=(iterations, 3))]
     normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
     length = np.linalg.norm(normals, axis=1)
     usable = length > 1e-12

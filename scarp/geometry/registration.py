@@ -32,7 +32,6 @@ def icp(source: np.ndarray, target: np.ndarray, *, max_distance: float, iteratio
         pairs fall within ``max_distance``.
     """
     from scipy.spatial import cKDTree
-    from scipy.spatial.transform import Rotation
 
     source = np.asarray(source, dtype=np.float64)
     target = np.asarray(target, dtype=np.float64)
@@ -51,10 +50,24 @@ def icp(source: np.ndarray, target: np.ndarray, *, max_distance: float, iteratio
         previous = error
         a, b = source[keep], target[index[keep]]
         a_mean, b_mean = a.mean(axis=0), b.mean(axis=0)
-        fit, _ = Rotation.align_vectors(b - b_mean, a - a_mean)
-        rotation = fit.as_matrix()
+        rotation = kabsch(a - a_mean, b - b_mean)
         translation = b_mean - a_mean @ rotation.T
     return rotation, translation
+
+
+def kabsch(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The rotation R that minimises ``sum |a_i R^T - b_i|^2`` (Kabsch; no reflection).
+
+    Args:
+        a, b: (N, 3) paired points, each set centred on its mean.
+
+    Returns:
+        (3, 3) rotation matrix.
+    """
+    u, _, vt = np.linalg.svd(a.T @ b)
+    # Flip the least significant axis where the best orthogonal map is a reflection.
+    d = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
+    return vt.T @ np.diag([1.0, 1.0, d]) @ u.T
 
 
 def truncated_error(source: np.ndarray, target: np.ndarray, max_distance: float) -> float:

@@ -86,8 +86,8 @@ def pose_record(item: str, completion: Completion) -> dict:
                 translation=completion.translation.tolist(), scale=completion.scale,
                 matrix=pose_matrix(completion.rotation, completion.translation, completion.scale).tolist(),
                 category=completion.category, probability=completion.probability, score=completion.score,
-                free_space=completion.free_space, observed_points=int(completion.kept.sum()),
-                input_points=len(completion.kept))
+                free_space=completion.free_space, confidence=completion.confidence,
+                observed_points=int(completion.kept.sum()), input_points=len(completion.kept))
 
 
 def viewpoint_of(option: str | tuple, cloud) -> np.ndarray | None:
@@ -138,9 +138,27 @@ def written_points(result: Completion, cloud: np.ndarray, *, merge: bool = False
     return result.with_observed if observed else result.points
 
 
+LOW_CONFIDENCE = 0.5
+"""Below this :attr:`~scarp.inference.completer.Completion.confidence` a completion is reported as
+doubtful: on camera views of six shapes of none of the nine categories it flagged 60 % of them, on
+those of the held-out meshes of ``../shared/train_meshes`` 16 % (docs/results.md)."""
+
+
+def low_confidence_note(source: str, completion: Completion, advice: str = "") -> str:
+    """The note for the user about a completion whose confidence is low, ``advice`` appended."""
+    evidence = f"score {completion.score:.2f}"
+    if completion.free_space is not None:
+        evidence += f", free space {completion.free_space:.2f}"
+    return (f"{source}: low confidence {completion.confidence:.2f} ({evidence}) as {completion.category}: "
+            "the object may be none of the installed categories" + (f"; {advice}" if advice else ""))
+
+
 def complete_batch(batch: list[Item], models: Sequence[Completer], summary: Summary, *, target: Callable,
                    format: str | None, sample: int | None, merge: bool, observed: bool, pose_json: bool,
-                   workers: int = 1, viewpoint: str | tuple = "auto") -> None:
+                   workers: int = 1, viewpoint: str | tuple = "auto", min_confidence: float = 0.0) -> None:
+    """Complete and write one batch of files, adding to ``summary``; a completion whose confidence
+    is below ``min_confidence`` is written as the input cloud, unchanged (its pose JSON says so);
+    one without a confidence (no viewpoint applied) is written as it is."""
     from scarp.io import write_points
     from scarp.io.atomic import atomic_write
 
@@ -164,7 +182,11 @@ def complete_batch(batch: list[Item], models: Sequence[Completer], summary: Summ
     for (item, cloud), result in zip(loaded, results):
         if result is None:
             continue
-        points = written_points(result, cloud.points, merge=merge, observed=observed)
+        fallback = result.confidence is not None and result.confidence < min_confidence
+        if result.confidence is not None and result.confidence < max(LOW_CONFIDENCE, min_confidence):
+            advice = "wrote the scan unchanged" if fallback else "--min-confidence writes such scans unchanged"
+            summary.notes.append(low_confidence_note(item.source, result, advice))
+        points = cloud.points if fallback else written_points(result, cloud.points, merge=merge, observed=observed)
         path = target(item)
         try:
             if path != "-":
@@ -172,7 +194,8 @@ def complete_batch(batch: list[Item], models: Sequence[Completer], summary: Summ
             write_points(path, points, format=format)
             if pose_json and path != "-":
                 path = Path(path)
-                record = json.dumps(pose_record(item.source, result), indent=2).encode()
+                record = dict(pose_record(item.source, result), written="scan" if fallback else "completion")
+                record = json.dumps(record, indent=2).encode()
                 atomic_write(path.with_suffix(path.suffix + ".pose.json"), lambda stream: stream.write(record))
             summary.done += 1
             summary.written.append(str(path))

@@ -120,6 +120,14 @@ class Completion:
     free_space: float | None = None
 
     @property
+    def confidence(self) -> float | None:
+        """How well the completion agrees with the camera's view, in [0, 1]: the geometric mean of
+        :attr:`score` and :attr:`free_space`; None where no viewpoint applied (the score alone
+        told objects of the nine from others less well). A view of an object of none of the
+        installed categories tends to score low (docs/results.md)."""
+        return None if self.free_space is None else float(np.sqrt(self.score * self.free_space))
+
+    @property
     def with_observed(self) -> np.ndarray:
         """(M + K, 3) the completion followed by the observed points: what ``scarp complete`` writes.
         Where the object was seen, the measured points are the better estimate of its surface."""

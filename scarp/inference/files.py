@@ -17,8 +17,8 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 
 from scarp.errors import ScarpError
-from scarp.inference.batch import (Item, Summary, best_completions, complete_batch, completers, load_batch,
-                                   pose_record, read_item, viewpoint_of)
+from scarp.inference.batch import (LOW_CONFIDENCE, Item, Summary, best_completions, complete_batch, completers,
+                                   load_batch, low_confidence_note, pose_record, read_item, viewpoint_of)
 
 BATCH = 32
 
@@ -102,7 +102,7 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
                    format: str | None = None, pose_json: bool = False, skip_existing: bool = False,
                    overwrite: bool = False, glob: str = "*", sample: int | None = None, workers: int = 1,
                    jobs: int = 0, refine: bool = True, clean: bool = True, ray: str | None = None,
-                   viewpoint: str | tuple = "auto", among: Sequence[str] | None = None,
+                   viewpoint: str | tuple = "auto", among: Sequence[str] | None = None, min_confidence: float = 0.0,
                    progress: Callable[[int], None] | None = None) -> Summary:
     """Complete every input and write one output each (see the module docstring).
 
@@ -111,7 +111,10 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
     ``observed=False`` writes the completion alone, ``merge`` adds every input point the cleaning
     kept instead. ``viewpoint`` (``auto``, ``none`` or ``(x, y, z)``, see :func:`viewpoint_of`) says
     where the camera was, so that completion points in space it saw to be empty are dropped.
-    ``among`` narrows ``auto`` to those categories.
+    ``among`` narrows ``auto`` to those categories. A completion whose
+    :attr:`~scarp.inference.completer.Completion.confidence` is below ``min_confidence`` is written
+    as the input cloud unchanged; every one below it or below
+    :data:`~scarp.inference.batch.LOW_CONFIDENCE` gets a note in the summary.
     ``workers`` threads read the files of each batch in parallel. ``jobs``
     processes complete batches side by side (0: one per core; a single batch,
     stdin and stdout stay in this process). ``ray`` (``local``, ``auto`` or
@@ -121,6 +124,8 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
     from scarp.io import format_of
 
     check_among(category, weights, among)
+    if not 0.0 <= min_confidence <= 1.0:
+        raise ScarpError(f"--min-confidence must lie in [0, 1], not {min_confidence}")
     if skip_existing and overwrite:
         raise ScarpError("--skip-existing and --overwrite contradict each other; choose one")
     if workers < 1:
@@ -164,14 +169,14 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
         complete_on_ray(address=ray, items=pending, target=target, summary=summary, progress=progress,
                         category=category, weights=weights, refine=refine, clean=clean, format=format,
                         sample=sample, merge=merge, observed=observed, pose_json=pose_json, viewpoint=viewpoint,
-                        among=among)
+                        among=among, min_confidence=min_confidence)
         return summary
     batches = list(_batches(pending))
     jobs = min(jobs or _cores(), len(batches))
     options = dict(category=category, weights=weights, refine=refine, clean=clean,
                    among=tuple(among) if among is not None else None)
     writing = dict(format=format, sample=sample, merge=merge, observed=observed, pose_json=pose_json,
-                   workers=workers, viewpoint=viewpoint)
+                   workers=workers, viewpoint=viewpoint, min_confidence=min_confidence)
     if jobs > 1 and out != "-" and not any(item.source == "-" for item in pending):
         _complete_in_processes(batches, jobs, summary, options=options, writing=writing, target=target,
                                progress=progress)
@@ -286,6 +291,8 @@ def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | 
                 summary.failures.append((item.source, str(error)))
                 continue
             summary.done += 1
+            if completion.confidence is not None and completion.confidence < LOW_CONFIDENCE:
+                summary.notes.append(low_confidence_note(item.source, completion))
             yield pose_record(item.source, completion)
         if progress:
             progress(len(batch))

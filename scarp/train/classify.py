@@ -51,6 +51,7 @@ def _features(model, inputs: np.ndarray, batch: int = 256):
 
 def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int = 30, max_minutes: float = 30.0,
                      per_category: int = 4800, batch: int = 128, lr: float = 1e-3, seed: int = 0,
+                     init: str | os.PathLike | None = None,
                      progress: Callable[[int, dict], None] | None = None) -> dict:
     """Train a :class:`~scarp.model.classifier.CategoryClassifier` on several datasets.
 
@@ -62,6 +63,8 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
         epochs, max_minutes: stop after whichever comes first.
         per_category: training views drawn of each dataset (0: all), so that no category dominates.
         batch, lr, seed: mini-batch size, Adam learning rate, seed of the draws and the initialisation.
+        init: start from this classifier (a card or a run folder) instead of random weights; the
+            data must hold exactly its categories, and it keeps their order and its config.
         progress: called with (epoch, row) after every epoch.
 
     Returns:
@@ -83,7 +86,12 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
         raise ScarpError(f"{out}: is not empty; choose a new run folder")
     run.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(seed)
-    model = CategoryClassifier(ClassifierConfig(categories=tuple(categories)))
+    start = _initial_classifier(init, categories) if init else None
+    config = ClassifierConfig(categories=tuple(categories)) if start is None else start[0]
+    categories = list(config.categories)
+    model = CategoryClassifier(config)
+    if start is not None:
+        model.load_state_dict(start[1])
     train_inputs, train_labels = _labelled_inputs(data, categories, "train", per_category, 256, seed)
     val_inputs, val_labels = _labelled_inputs(data, categories, "val", 0, 256, seed)
     train_features, val_features = _features(model, train_inputs), _features(model, val_inputs)
@@ -91,13 +99,30 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
     (run / "config.json").write_text(json.dumps(dict(
         kind="classifier", model=model.config.to_dict(), input_points=256,
         options=dict(epochs=epochs, per_category=per_category, batch=batch, lr=lr, seed=seed),
+        init=None if start is None else dict(path=str(init), sha256=start[2]),
         data=[str(folder) for folder in data], data_recipes=[read_meta(folder)["recipe"] for folder in data],
         train_views=len(train_labels)), indent=2))
     optimiser = torch.optim.Adam(model.parameters(), lr=lr)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, epochs)
     rng = np.random.default_rng(seed)
-    start, best = time.monotonic(), None
+
+    def val_accuracy() -> float:
+        model.eval()
+        with torch.no_grad():
+            predicted = torch.cat([model.classify(val_features[k:k + 512]).argmax(-1)
+                                   for k in range(0, len(val_labels), 512)])
+        return float((predicted == val_labels).double().mean())
+
+    def save() -> None:
+        save_file({k: v.contiguous() for k, v in model.state_dict().items()}, str(run / "model.safetensors"))
+
+    began, best = time.monotonic(), None
     with open(run / "log.jsonl", "w") as log:
+        if start is not None:
+            # A fine-tune keeps its start where no epoch does better on validation.
+            best = dict(epoch=0, minutes=0.0, loss=None, val_accuracy=val_accuracy())
+            log.write(json.dumps(best) + "\n")
+            save()
         for epoch in range(1, epochs + 1):
             model.train()
             order = torch.from_numpy(rng.permutation(len(train_labels)))
@@ -113,22 +138,34 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
                 optimiser.step()
                 total += float(loss.detach()) * len(index)
             schedule.step()
-            model.eval()
-            with torch.no_grad():
-                predicted = torch.cat([model.classify(val_features[k:k + 512]).argmax(-1)
-                                       for k in range(0, len(val_labels), 512)])
-            row = dict(epoch=epoch, minutes=round((time.monotonic() - start) / 60, 3),
-                       loss=total / len(order), val_accuracy=float((predicted == val_labels).double().mean()))
+            row = dict(epoch=epoch, minutes=round((time.monotonic() - began) / 60, 3),
+                       loss=total / len(order), val_accuracy=val_accuracy())
             log.write(json.dumps(row) + "\n")
             log.flush()
             if progress:
                 progress(epoch, row)
             if best is None or row["val_accuracy"] >= best["val_accuracy"]:
                 best = row
-                save_file({k: v.contiguous() for k, v in model.state_dict().items()}, str(run / "model.safetensors"))
+                save()
             if row["minutes"] >= max_minutes:
                 break
     return best
+
+
+def _initial_classifier(source: str | os.PathLike, categories: list[str]):
+    """Config, float32 state dict and sha256 of the classifier that ``init`` names."""
+    import torch
+
+    from scarp.inference.classify import Classifier
+    from scarp.inference.weights import read_weights, sha256_of
+
+    start = Classifier.load(source)
+    if sorted(start.categories) != sorted(categories):
+        raise ScarpError(f"--init {source}: knows {', '.join(start.categories)}, but the data holds "
+                         f"{', '.join(categories)}; give one dataset or more of each of its categories")
+    path = start.card["path"]
+    state = {name: tensor.to(torch.float32) for name, tensor in read_weights(path).items()}
+    return start.model.config, state, start.card.get("sha256") or sha256_of(path)
 
 
 def confusion_matrix(*, model, data: Sequence[str], split: str = "test", limit: int = 0, pipeline=None,

@@ -57,7 +57,7 @@ def export_weights(*, run: str | os.PathLike, evaluation: dict, out: str | os.Pa
         category=category, kind=saved["kind"], scarp=__version__, weights=destination.name,
         sha256=sha256_of(destination), dtype="float16" if float16 else "float32", parameters=saved["parameters"],
         config=saved["model"],
-        symmetry=saved["symmetry"], data=dict(recipe=saved["data_recipe"]),
+        symmetry=saved["symmetry"], data=dict(recipe=saved["data_recipe"], mixed=saved.get("mix", [])),
         training=dict(options=saved["options"], init=saved.get("init"), steps=rows[-1]["step"],
                       kept_step=rows[-1].get("kept", rows[-1]["step"]),
                       minutes=max(row.get("minutes", 0.0) for row in rows)),
@@ -128,7 +128,7 @@ def _export_classifier(folder: Path, saved: dict, evaluations: list[dict], targe
     card = dict(kind="classifier", scarp=__version__, weights=destination.name, sha256=sha256_of(destination),
                 config=saved["model"], input_points=saved["input_points"], categories=saved["model"]["categories"],
                 data=dict(recipes=saved["data_recipes"], train_views=saved["train_views"]),
-                training=dict(options=saved["options"], epochs=len(rows),
+                training=dict(options=saved["options"], init=saved.get("init"), epochs=len(rows),
                               best=max(rows, key=lambda row: row["val_accuracy"])),
                 evaluation=evaluations[0], evaluations=evaluations)
     return _write_card(target / f"{name}.json", card)

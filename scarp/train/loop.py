@@ -15,7 +15,7 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -122,25 +122,34 @@ def canonical_partial(records: dict) -> np.ndarray:
 
 
 class _Split:
-    def __init__(self, folder: str, split: str, input_points: int, device, target: str = "full"):
+    """One split of one or more datasets, their records one after another, on ``device``."""
+
+    def __init__(self, folders: Sequence[str], split: str, input_points: int, device, target: str = "full"):
         import torch
 
-        from scarp.data.records import load_split
+        from scarp.data.records import has_split, load_split
 
-        data = load_split(folder, split)
-        self.size = len(data["scale"])
-        inputs = cached_network_inputs(folder, split, input_points, workers=len(os.sched_getaffinity(0)))
-        self.inputs = torch.from_numpy(inputs).to(device)
-        # "full" and "full_observed" are what the generator learns, whatever the target.
-        if target == "partial":
-            self.full = torch.from_numpy(canonical_partial(data)).to(device)
-            self.full_observed = torch.from_numpy(data["partial"]).to(device)
-        else:
-            self.full = torch.from_numpy(data["full"]).to(device)
-            self.full_observed = torch.from_numpy(data["full_observed"]).to(device)
-        self.rotation = torch.from_numpy(data["rotation"]).float().to(device)
-        self.translation = torch.from_numpy(data["translation"]).float().to(device)
-        self.scale = torch.from_numpy(data["scale"]).float().to(device)
+        parts = {key: [] for key in ("inputs", "full", "full_observed", "rotation", "translation", "scale")}
+        for folder in folders:
+            if not has_split(folder, split):
+                continue
+            data = load_split(folder, split)
+            parts["inputs"].append(cached_network_inputs(folder, split, input_points,
+                                                         workers=len(os.sched_getaffinity(0))))
+            # "full" and "full_observed" are what the generator learns, whatever the target.
+            if target == "partial":
+                parts["full"].append(canonical_partial(data))
+                parts["full_observed"].append(data["partial"])
+            else:
+                parts["full"].append(data["full"])
+                parts["full_observed"].append(data["full_observed"])
+            for key in ("rotation", "translation", "scale"):
+                parts[key].append(data[key].astype(np.float32))
+        if not parts["inputs"]:
+            raise ScarpError(f"no dataset of {', '.join(map(str, folders))} has a {split} split")
+        for key, arrays in parts.items():
+            setattr(self, key, torch.from_numpy(np.concatenate(arrays)).to(device))
+        self.size = len(self.scale)
 
     def batch(self, index, targets: int | None = None, rng: np.random.Generator | None = None):
         """Samples ``index``; ``targets`` random points of each full shape (all when None)."""
@@ -156,11 +165,14 @@ class _Split:
 
 def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | None = None, kind: str = "scarp",
           options: TrainOptions = TrainOptions(), config=None, resume: bool = False, init: str | None = None,
-          progress: Callable[[int, dict], None] | None = None) -> dict:
+          mix: Sequence[str] = (), progress: Callable[[int, dict], None] | None = None) -> dict:
     """Train (or resume) a SCARP model on a dataset folder.
 
     Args:
         data: folder made by ``scarp data synth``.
+        mix: new runs only: more datasets of the same category (e.g. views of meshes, ``scarp data
+            from-meshes --split train``, or ``--split val``) whose train and val records join
+            ``data``'s; steps draw from all training records alike, so their counts set the ratio.
         out: run folder.
         category: expected category; checked against the dataset's.
         options: :class:`TrainOptions`.
@@ -183,6 +195,12 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
     meta = read_meta(data)
     if category is not None and meta["category"] != category:
         raise ScarpError(f"{data} holds {meta['category']} records, not {category}")
+    if resume and mix:
+        raise ScarpError("--mix is for new runs; --resume takes the datasets the run was started with")
+    for folder in mix:
+        other = read_meta(folder)
+        if (other["category"], other["symmetry"]) != (meta["category"], meta["symmetry"]):
+            raise ScarpError(f"--mix {folder}: holds {other['category']} records, not {meta['category']}")
     if options.device == "cuda" and not torch.cuda.is_available():
         raise ScarpError("--device cuda: no CUDA device is available to torch here")
     if options.batch < 1 or options.lr <= 0 or options.max_minutes <= 0 or options.val_every < 1:
@@ -203,6 +221,7 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         if not checkpoint_path.is_file():
             raise ScarpError(f"{out}: no checkpoint.pt to resume from")
         saved = json.loads((run / "config.json").read_text())
+        mix = [entry["path"] for entry in saved.get("mix", [])]
         config = ScarpConfig.from_dict(saved["model"])
         kind = saved["kind"]
         # Runs from before the posed loss existed resume without it.
@@ -242,10 +261,11 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
         (run / "config.json").write_text(json.dumps(dict(
             init=dict(path=str(init), sha256=init_sha) if init else None,
             kind=kind, model=config.to_dict(), options=options.__dict__, data=str(data), data_recipe=meta["recipe"],
+            mix=[dict(path=str(folder), recipe=read_meta(folder)["recipe"]) for folder in mix],
             category=meta["category"], symmetry=meta["symmetry"], parameters=count_parameters(model)), indent=2))
     symmetric = meta["symmetry"] == "continuous-z"
-    train_split = _Split(data, "train", config.input_points, device, options.target)
-    val_split = _Split(data, "val", config.input_points, device, options.target)
+    train_split = _Split([data, *mix], "train", config.input_points, device, options.target)
+    val_split = _Split([data, *mix], "val", config.input_points, device, options.target)
     log = open(run / "log.jsonl", "a")
     start = last_checkpoint = time.monotonic()
     cpu_start = time.process_time()

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# The shipped classifier fine-tuned on generated views mixed with views of ../shared/train_meshes
+# (docs/scripts/mesh_views.sh), then its confusion on the generated test views and the pipeline's on
+# the real views of the shared protocol (docs/scripts/score_views.py).
+# Generated data: `scarp data synth --category <c> --n 2000 --seed 0` (its test shapes are among the
+# n=6000/20000 datasets' test shapes: a shape's split follows from its seed alone).
+set -euo pipefail
+run=${RUN:-runs/classifier_meshes}
+data=()
+for c in bowl bottle can mug basket plane car chair watercraft; do data+=(--data data/$c); done
+for split in train val; do
+  for folder in ${MESHES:-data/meshes}/$split/*; do data+=(--data "$folder"); done
+done
+scarp train-classifier "${data[@]}" --out "$run" --init weights/classifier.json --lr "${LR:-3e-4}" \
+  --epochs "${EPOCHS:-10}" --per-category 0 --max-minutes 30
+test=()
+for c in bowl bottle can mug basket plane car chair watercraft; do test+=(--data data/$c); done
+scarp eval-classifier --model "$run" "${test[@]}" --json > "$run/test.json"
