@@ -32,8 +32,10 @@ def test_ctrl_c_in_the_middle_of_a_batch(tmp_path):
     for k in range(400):
         shutil.copy(REPO / "examples" / "mug_partial.ply", scans / f"scan_{k:03d}.ply")
     out = tmp_path / "out"
+    # A shell that starts the tests in the background ignores SIGINT; Ctrl-C reaches a user's scarp.
     process = subprocess.Popen([sys.executable, "-m", "scarp_cli.main", "complete", str(scans), "-o", str(out)],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and process.poll() is None:
         if out.is_dir() and len(list(out.glob("*.ply"))) >= 40:

@@ -242,7 +242,8 @@ def test_training_smoke_and_resume(tmp_path):
     short = train(data=data, out=tmp_path / "short", options=budget, config=SMALL)
     rows = [json.loads(line) for line in (tmp_path / "short" / "log.jsonl").read_text().splitlines()]
     spent = [r["cpu_minutes"] for r in rows if "total" in r]
-    assert 0 < short["step"] < 10_000 and spent == sorted(spent) and spent[-1] < 0.01
+    # Each row's figure is the CPU time before its step, rounded to three decimals.
+    assert 0 < short["step"] < 10_000 and spent == sorted(spent) and spent[-1] <= 0.01
 
     from scarp.train.evaluate import evaluate
 
