@@ -117,10 +117,8 @@ def data_from_meshes_command(
     with counting_progress(f"meshes {category}") as progress:
         task = progress.add_task("meshes", total=None)
         meta = from_meshes(folder=folder, category_name=category, out=out, up=up, y_up=y_up or (), turn=turn or (),
-                           views=views,
-                           seed=seed, split=split, view=view, stretch=stretch, workers=_workers(workers),
-                           overwrite=overwrite,
-                           progress=lambda k: progress.advance(task, k))
+                           views=views, seed=seed, split=split, view=view, stretch=stretch,
+                           workers=_workers(workers), overwrite=overwrite, progress=lambda k: progress.advance(task, k))
     say(f"wrote {out}: {len(meta['recipe']['files'])} meshes, " +
          ", ".join(f"{k} {v}" for k, v in meta["counts"].items()))
 

@@ -41,7 +41,7 @@ def train_command(
     init: Annotated[Optional[str], typer.Option("--init", help="Fine-tune: start a new run from these weights of the same kind (a run folder, or weights/<category>.json); their config is kept.")] = None,
     keep_best: Annotated[bool, typer.Option("--keep-best", help="Write the weights of the validation with the lowest posed CD (the --init weights and the last step included) as model.safetensors, not the last ones.")] = False,
     val_every: Annotated[int, typer.Option("--val-every", help="Validate every this many steps.")] = 200,
-    val_samples: Annotated[int, typer.Option("--val-samples", help="Validate on the first this many validation records (those of --data first, then of each --mix).")] = 128,
+    val_samples: Annotated[int, typer.Option("--val-samples", help="Validate on the first this many validation records (those of --data first, then of each --mix; 0: all).")] = 128,
     mix: Annotated[Optional[list[str]], typer.Option("--mix", help="New runs: another dataset of the category (e.g. `scarp data from-meshes --split train` views of real meshes) whose train and val records join --data's; record counts set the ratio (repeat for more).")] = None,
 ) -> None:
     """Train SCARP (or a baseline) on a dataset: checkpoints every 2 minutes, resumable, one JSON line per logged step."""

@@ -201,8 +201,10 @@ def test_training_mixes_datasets_of_one_category(tmp_path):
     assert _Split([tmp_path / "data", tmp_path / "tins"], "val", SMALL.input_points, "cpu").size == \
         len(load_split(tmp_path / "data", "val")["scale"])
 
-    options = TrainOptions(batch=4, max_steps=2, val_samples=4)
+    options = TrainOptions(batch=4, max_steps=2, val_samples=0)
     train(data=tmp_path / "data", out=tmp_path / "run", options=options, config=SMALL, mix=[str(tmp_path / "tins")])
+    with pytest.raises(ScarpError, match="--val-samples must be 0"):
+        train(data=tmp_path / "data", out=tmp_path / "neg", options=TrainOptions(val_samples=-1), config=SMALL)
     saved = json.loads((tmp_path / "run" / "config.json").read_text())
     assert [entry["path"] for entry in saved["mix"]] == [str(tmp_path / "tins")]
     card = export_weights(run=tmp_path / "run", evaluation=dict(category="can"), out=tmp_path / "w")

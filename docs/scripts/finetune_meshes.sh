@@ -9,10 +9,8 @@ meshes=${MESHES:-data/meshes1400}
 for c in "$@"; do
   mix=()
   for split in train val; do [ -d "$meshes/$split/$c" ] && mix+=(--mix "$meshes/$split/$c"); done
-  val=$(python -c "import json,sys; print(sum(json.load(open(f + '/meta.json'))['counts']['val'] for f in sys.argv[1:]))" \
-    data/$c $(for split in train val; do [ -d "$meshes/$split/$c" ] && echo "$meshes/$split/$c"; done))
   OMP_NUM_THREADS=1 scarp train --category $c --data data/$c "${mix[@]}" --out runs/${c}_meshes \
-    --init weights/$c.json --lr ${LR:-3e-4} --keep-best --val-every 100 --val-samples $val \
+    --init weights/$c.json --lr ${LR:-3e-4} --keep-best --val-every 100 --val-samples 0 \
     --cpu-minutes ${CPU:-60} --max-minutes 120 > runs/${c}_meshes.log 2>&1
   scarp eval --model runs/${c}_meshes --data data/$c --limit 150 --refine --json > runs/${c}_meshes/test.json
 done

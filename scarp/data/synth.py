@@ -244,11 +244,12 @@ def parse_turns(turns: Sequence[str]) -> list[tuple[str, float]]:
     for entry in turns:
         pattern, _, degrees = entry.rpartition("=")
         try:
-            parsed.append((pattern, float(degrees)))
+            angle = float(degrees)
         except ValueError:
-            pattern = ""
-        if not pattern:
+            angle = None
+        if not pattern or angle is None:
             raise ScarpError(f"--turn takes GLOB=DEGREES (e.g. 'kenney_*=-90'), not {entry!r}")
+        parsed.append((pattern, angle))
     return parsed
 
 
@@ -290,15 +291,16 @@ def _mesh_shard(task: tuple) -> int:
         if turn:
             vertices = turn_mesh(vertices, turn)
             source["turn"] = turn
-        if stretch == 1.0:
-            samples += _samples(vertices, faces, range(views), seed=seed, index=first + offset, config=config,
-                                name=name, params=json.dumps(source), seed_of_shape=first + offset)
-            continue
-        for v in range(views):
-            factors = stretch_factors(stretch, seed=seed, index=first + offset, view=v)
-            samples += _samples(stretch_mesh(vertices, faces, factors), faces, [v], seed=seed, index=first + offset,
-                                config=config, name=name, params=json.dumps({**source, "stretch": factors}),
-                                seed_of_shape=first + offset)
+        # Unstretched, every view sees the one mesh (one ray-casting scene); stretched, each its own.
+        shapes = [(vertices, range(views), source)]
+        if stretch != 1.0:
+            shapes = []
+            for v in range(views):
+                factors = stretch_factors(stretch, seed=seed, index=first + offset, view=v)
+                shapes.append((stretch_mesh(vertices, faces, factors), [v], {**source, "stretch": factors}))
+        for shaped, which, params in shapes:
+            samples += _samples(shaped, faces, which, seed=seed, index=first + offset, config=config, name=name,
+                                params=json.dumps(params), seed_of_shape=first + offset)
     write_shard(Path(folder) / split / f"shard-{number:05d}.npz", _stack(samples))
     return len(samples)
 
@@ -368,17 +370,17 @@ def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.
     target = _prepare(out, overwrite)
     per_shard = max(1, 256 // views)
     tasks = [(files[k:k + per_shard], root, category_name, ups[k:k + per_shard], turns[k:k + per_shard], views,
-              seed, view, split,
-              k // per_shard, str(target), k, float(stretch)) for k in range(0, len(files), per_shard)]
+              seed, view, split, k // per_shard, str(target), k, float(stretch))
+             for k in range(0, len(files), per_shard)]
     _run(tasks, _mesh_shard, workers, progress)
+    names = [p.relative_to(root).as_posix() for p in files]
     digests = [hashlib.sha256(p.read_bytes()).hexdigest() for p in files]
-    listing = "".join(f"{digest}  {p.relative_to(root).as_posix()}\n" for p, digest in zip(files, digests))
+    listing = "".join(f"{digest}  {name}\n" for name, digest in zip(names, digests))
     meta = dict(format="scarp-records/1", source="meshes", scarp=__version__, category=category_name,
                 kind=info.kind, symmetry=info.symmetry,
                 counts={s: (len(files) * views if s == split else 0) for s in SPLITS},
-                recipe=dict(folder=str(folder), files=[p.relative_to(root).as_posix() for p in files], up=up,
-                            y_up=list(y_up), turn=list(turn), views=views, seed=seed, stretch=float(stretch),
-                            view=view.to_dict(),
-                            sha256=digests, list_sha256=hashlib.sha256(listing.encode()).hexdigest()))
+                recipe=dict(folder=str(folder), files=names, up=up, y_up=list(y_up), turn=list(turn), views=views,
+                            seed=seed, stretch=float(stretch), view=view.to_dict(), sha256=digests,
+                            list_sha256=hashlib.sha256(listing.encode()).hexdigest()))
     _write_meta(target, meta)
     return meta

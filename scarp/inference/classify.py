@@ -2,7 +2,8 @@
 
 :class:`Classifier` runs a trained
 :class:`~scarp.model.classifier.CategoryClassifier` (``weights/classifier.json``
-and its ``.safetensors``) in its numpy form (:class:`~scarp.model.numpy_runtime.NumpyClassifier`). :class:`AutoCompleter` prepares each cloud once,
+and its ``.safetensors``) in its numpy form
+(:class:`~scarp.model.numpy_runtime.NumpyClassifier`). :class:`AutoCompleter` prepares each cloud once,
 asks the classifier, and completes it with the most probable installed
 category's model; where that probability is below ``threshold`` it also
 runs the second most probable one and keeps the completion that explains the
@@ -38,31 +39,15 @@ class Classifier:
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Classifier":
         """Load a card ``.json`` (or the ``.safetensors`` beside it) or a ``scarp train-classifier`` run folder."""
-        import json
-
-        from scarp.inference.weights import read_card
-
-        path = Path(path)
-        if not path.is_dir():
-            return cls.from_card(read_card(path))
-        if not (path / "config.json").is_file() or not (path / "model.safetensors").is_file():
-            raise ScarpError(f"{path}: needs config.json and model.safetensors, as `scarp train-classifier` writes them")
-        try:
-            config = json.loads((path / "config.json").read_text())
-        except ValueError as error:
-            raise ScarpError(f"{path / 'config.json'}: not JSON ({error})") from None
-        return cls.from_card(dict(config, path=str(path / "model.safetensors")))
+        return cls.from_card(classifier_card(path))
 
     @classmethod
     def from_card(cls, card: dict) -> "Classifier":
         """The classifier of a checked card (or of a run's config with ``path`` set to its weights)."""
         from scarp.inference.weights import read_weights
-        from scarp.model.config import ClassifierConfig
         from scarp.model.numpy_runtime import NumpyClassifier
 
-        if card.get("kind") != "classifier":
-            raise ScarpError(f"{card['path']}: holds a {card.get('kind')} model, not a category classifier")
-        config = ClassifierConfig.from_dict(card.get("config") or card["model"])
+        config = classifier_config(card)
         try:
             model = NumpyClassifier(config, read_weights(card["path"], arrays=True))
         except (KeyError, ValueError) as error:
@@ -75,6 +60,34 @@ class Classifier:
 
         return np.concatenate([softmax(self.model(np.asarray(inputs[k:k + batch], dtype=np.float32)).astype(np.float64),
                                        axis=1) for k in range(0, len(inputs), batch)])
+
+
+def classifier_card(path: str | os.PathLike) -> dict:
+    """The card of a classifier (``.json`` or the ``.safetensors`` beside it, checked), or a
+    ``scarp train-classifier`` run folder's config with ``path`` set to its weights."""
+    import json
+
+    from scarp.inference.weights import read_card
+
+    path = Path(path)
+    if not path.is_dir():
+        return read_card(path)
+    if not (path / "config.json").is_file() or not (path / "model.safetensors").is_file():
+        raise ScarpError(f"{path}: needs config.json and model.safetensors, as `scarp train-classifier` writes them")
+    try:
+        config = json.loads((path / "config.json").read_text())
+    except ValueError as error:
+        raise ScarpError(f"{path / 'config.json'}: not JSON ({error})") from None
+    return dict(config, path=str(path / "model.safetensors"))
+
+
+def classifier_config(card: dict):
+    """The :class:`~scarp.model.config.ClassifierConfig` of a classifier's card; ScarpError for another kind."""
+    from scarp.model.config import ClassifierConfig
+
+    if card.get("kind") != "classifier":
+        raise ScarpError(f"{card['path']}: holds a {card.get('kind')} model, not a category classifier")
+    return ClassifierConfig.from_dict(card.get("config") or card["model"])
 
 
 class AutoCompleter:

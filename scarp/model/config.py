@@ -65,8 +65,7 @@ class ScarpConfig:
 
     @classmethod
     def from_dict(cls, data: dict) -> "ScarpConfig":
-        data = {"product": "full", **data}
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
+        return cls(**_tuples({"product": "full", **data}))
 
 
 @dataclass(frozen=True)
@@ -90,7 +89,12 @@ class ClassifierConfig:
 
     @classmethod
     def from_dict(cls, data: dict) -> "ClassifierConfig":
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
+        return cls(**_tuples(data))
+
+
+def _tuples(data: dict) -> dict:
+    """A config read from JSON, its lists as the tuples the dataclasses hold."""
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
 
 
 def constants_key(config) -> str:

@@ -18,7 +18,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from scarp.errors import ScarpError
+from scarp.errors import ScarpError, one_line
 
 
 def _labelled_inputs(data: Sequence[str], categories: list[str], split: str, per_category: int,
@@ -91,7 +91,10 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
     categories = list(config.categories)
     model = CategoryClassifier(config)
     if start is not None:
-        model.load_state_dict(start[1])
+        try:
+            model.load_state_dict(start[1])
+        except RuntimeError as error:
+            raise ScarpError(f"--init {init}: its weights do not fit its config ({one_line(error)})") from None
     train_inputs, train_labels = _labelled_inputs(data, categories, "train", per_category, 256, seed)
     val_inputs, val_labels = _labelled_inputs(data, categories, "val", 0, 256, seed)
     train_features, val_features = _features(model, train_inputs), _features(model, val_inputs)
@@ -156,16 +159,16 @@ def _initial_classifier(source: str | os.PathLike, categories: list[str]):
     """Config, float32 state dict and sha256 of the classifier that ``init`` names."""
     import torch
 
-    from scarp.inference.classify import Classifier
+    from scarp.inference.classify import classifier_card, classifier_config
     from scarp.inference.weights import read_weights, sha256_of
 
-    start = Classifier.load(source)
-    if sorted(start.categories) != sorted(categories):
-        raise ScarpError(f"--init {source}: knows {', '.join(start.categories)}, but the data holds "
+    card = classifier_card(source)
+    config = classifier_config(card)
+    if sorted(config.categories) != sorted(categories):
+        raise ScarpError(f"--init {source}: knows {', '.join(config.categories)}, but the data holds "
                          f"{', '.join(categories)}; give one dataset or more of each of its categories")
-    path = start.card["path"]
-    state = {name: tensor.to(torch.float32) for name, tensor in read_weights(path).items()}
-    return start.model.config, state, start.card.get("sha256") or sha256_of(path)
+    state = {name: tensor.to(torch.float32) for name, tensor in read_weights(card["path"]).items()}
+    return config, state, card.get("sha256") or sha256_of(card["path"])
 
 
 def confusion_matrix(*, model, data: Sequence[str], split: str = "test", limit: int = 0, pipeline=None,

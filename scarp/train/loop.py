@@ -34,7 +34,7 @@ class TrainOptions:
             one thread), so that runs sharing a machine get the same compute; 0: none.
         max_steps: stop after this many steps in all (0: no limit).
         log_every, val_every, checkpoint_minutes: cadence of logging, validation and checkpoints.
-        val_samples: validation samples used at each validation.
+        val_samples: validation samples used at each validation (0: all).
         seed: seed of initialisation and batch order.
         device: ``cpu`` or ``cuda``.
         posed_weight: weight of SCARP's end-to-end loss on its output in the observed pose.
@@ -198,13 +198,15 @@ def train(*, data: str | os.PathLike, out: str | os.PathLike, category: str | No
     if resume and mix:
         raise ScarpError("--mix is for new runs; --resume takes the datasets the run was started with")
     for folder in mix:
-        other = read_meta(folder)
-        if (other["category"], other["symmetry"]) != (meta["category"], meta["symmetry"]):
-            raise ScarpError(f"--mix {folder}: holds {other['category']} records, not {meta['category']}")
+        other = read_meta(folder)["category"]
+        if other != meta["category"]:
+            raise ScarpError(f"--mix {folder}: holds {other} records, not {meta['category']}")
     if options.device == "cuda" and not torch.cuda.is_available():
         raise ScarpError("--device cuda: no CUDA device is available to torch here")
     if options.batch < 1 or options.lr <= 0 or options.max_minutes <= 0 or options.val_every < 1:
         raise ScarpError("--batch, --lr, --max-minutes and --val-every must be positive")
+    if options.val_samples < 0:
+        raise ScarpError(f"--val-samples must be 0 (all) or more, not {options.val_samples}")
     if options.cpu_minutes < 0:
         raise ScarpError(f"--cpu-minutes must be 0 (no limit) or more, not {options.cpu_minutes}")
     if options.target not in ("full", "partial"):
@@ -359,14 +361,14 @@ def _initial_weights(source: str):
 
 
 def validate(model, split: _Split, count: int) -> dict:
-    """Mean posed CD-L2 x 10³ (in the true scale) on the first ``count`` samples; for SCARP also the
+    """Mean posed CD-L2 x 10³ (in the true scale) on the first ``count`` samples (0: all); for SCARP also the
     median up-axis and geodesic errors (degrees) and the canonical CD-L2."""
     import torch
 
     from scarp.train.losses import chamfer_l2, geodesic_angle, up_axis_angle
 
     model.eval()
-    index = torch.arange(min(count, split.size))
+    index = torch.arange(min(count, split.size) if count else split.size)
     with torch.no_grad():
         batch = split.batch(index)
         out = model(batch["points"])
