@@ -47,7 +47,7 @@ def warm_call(repeat: int) -> None:
     import numpy as np
 
     from scarp import Completer
-    from scarp.inference.completer import prepare_input
+    from scarp.inference.completer import one_blas_thread, prepare_input
     from scarp.inference.weights import fit_state, read_pose_constants, read_weights, weights_folder
     from scarp.io import read_points
     from scarp.model import Scarp
@@ -57,7 +57,8 @@ def warm_call(repeat: int) -> None:
     config = completer.model.config
     prepared = prepare_input(points, size=config.input_points, view_points=completer.view_points)
     inputs = prepared.local[None].astype(np.float32)
-    network = median_call(lambda: completer.model(inputs), repeat)
+    with one_blas_thread():  # as the call runs it
+        network = median_call(lambda: completer.model(inputs), repeat)
     whole = median_call(lambda: completer.complete(points), repeat)
     others = {}
     for name, constants in (("torch, plain pose layers", read_pose_constants(weights_folder(), config)),

@@ -22,6 +22,7 @@ NoiseOpt = Annotated[float, typer.Option("--noise", help="Range noise, std relat
 DropoutOpt = Annotated[float, typer.Option("--dropout", help="Fraction of pixels dropped.")]
 FlyingOpt = Annotated[float, typer.Option("--flying", help="Fraction of depth-edge pixels that become flying pixels.")]
 StrayOpt = Annotated[float, typer.Option("--stray", help="Largest fraction of stray points in a view (each view draws its own).")]
+StretchOpt = Annotated[float, typer.Option("--stretch", help="Shape augmentation for training data: each view sees the shape scaled along each canonical axis by a log-uniform factor in [1/S, S] (1: as it is).")]
 
 
 def _workers(workers: int) -> int:
@@ -58,6 +59,7 @@ def data_synth_command(
     dropout: DropoutOpt = 0.1,
     flying: FlyingOpt = 0.2,
     stray: StrayOpt = 0.03,
+    stretch: StretchOpt = 1.0,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a non-empty --out.")] = False,
     ray: Annotated[Optional[str], typer.Option("--ray", help="Generate the shards as Ray tasks: local, auto or ray://host:port (every node must see --out). Needs pip install 'scarp[ray]'.")] = None,
 ) -> None:
@@ -71,7 +73,8 @@ def data_synth_command(
 
     view = _view_config(n_partial=n_partial, n_full=n_full, pose=pose, method=method, resolution=resolution,
                         noise=noise, dropout=dropout, flying=flying, stray=stray)
-    recipe = Recipe(category=category, n=n, seed=seed, views_per_shape=views_per_shape, view=view).check()
+    recipe = Recipe(category=category, n=n, seed=seed, views_per_shape=views_per_shape, view=view,
+                    stretch=stretch).check()
     with counting_progress(f"synth {category}") as progress:
         task = progress.add_task("synth", total=n)
         meta = synthesize(recipe=recipe, out=out, workers=_workers(workers), overwrite=overwrite, ray=ray,
@@ -101,7 +104,7 @@ def data_from_meshes_command(
     dropout: DropoutOpt = 0.0,
     flying: FlyingOpt = 0.0,
     stray: StrayOpt = 0.0,
-    stretch: Annotated[float, typer.Option("--stretch", help="Shape augmentation for training data: each view sees the mesh scaled along each canonical axis by a log-uniform factor in [1/S, S] (1: as it is).")] = 1.0,
+    stretch: StretchOpt = 1.0,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a non-empty --out.")] = False,
 ) -> None:
     """Normalise a folder of meshes to the canonical convention and record partial views of each.

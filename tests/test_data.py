@@ -263,6 +263,41 @@ def test_from_meshes_stretch(tmp_path):
         from_meshes(folder=folder, category_name="can", out=tmp_path / "bad", stretch=0.5)
 
 
+def test_synth_stretch(tmp_path):
+    from scipy.spatial import cKDTree
+
+    from scarp.data.synth import record_mesh
+    from scarp.io.mesh import sample_mesh
+
+    plain = Recipe(category="chair", n=8, seed=2, shard_size=8)
+    synthesize(recipe=plain, out=tmp_path / "p")
+    synthesize(recipe=Recipe(category="chair", n=8, seed=2, shard_size=8, stretch=1.5), out=tmp_path / "s")
+    meta = json.loads((tmp_path / "s" / "meta.json").read_text())
+    assert meta["recipe"]["stretch"] == 1.5
+    assert "stretch" not in json.loads((tmp_path / "p" / "meta.json").read_text())["recipe"]
+    fars = []
+    for split in ("train", "val", "test"):
+        if not (tmp_path / "p" / split / "shard-00000.npz").exists():
+            continue
+        a, b = load_split(tmp_path / "p", split), load_split(tmp_path / "s", split)
+        np.testing.assert_array_equal(a["rotation"], b["rotation"])
+        for seed, params_a, params_b, full in zip(b["shape_seed"], a["params"], b["params"], b["full"]):
+            drawn, stretched = json.loads(str(params_a)), json.loads(str(params_b))
+            factors = np.array(stretched.pop("stretch"))
+            assert stretched == drawn and np.all((factors >= 1 / 1.5) & (factors <= 1.5))
+            # The full points lie on the stretched mesh the record names, not on the one drawn.
+            vertices, faces = record_mesh(meta, int(seed), str(params_b))
+            assert np.linalg.norm(vertices, axis=1).max() == pytest.approx(1.0)
+            near = cKDTree(sample_mesh(vertices, faces, 20000, seed=0)).query(full)[0].max()
+            drawn_mesh = record_mesh(meta, int(seed), str(params_a))
+            far = cKDTree(sample_mesh(*drawn_mesh, 20000, seed=0)).query(full)[0].max()
+            assert near < 0.03
+            fars.append(far)
+    assert max(fars) > 0.1
+    with pytest.raises(ScarpError, match="--stretch must be at least 1"):
+        Recipe(category="chair", n=8, stretch=0.9).check()
+
+
 @pytest.mark.parametrize("kwargs,words", [
     (dict(category="mug", n=-5), "--n must be a positive"),
     (dict(category="teapot", n=5), "unknown category"),

@@ -246,10 +246,28 @@ def test_align_to_observed_defaults_and_its_steps():
     observed = surface[:200]
     default = align_to_observed(completion, observed)
     for options, same in (({"reach": 0.5, "iterations": 30}, True), ({"reach": 1.5}, False),
-                          ({"iterations": 31}, False), ({"iterations": 1}, False)):
+                          ({"iterations": 2}, False), ({"iterations": 1}, False)):
         other = align_to_observed(completion, observed, **options)
         assert (np.allclose(other[0], default[0], atol=1e-12, rtol=0)
                 and np.allclose(other[1], default[1], atol=1e-12, rtol=0)) == same, options
+
+
+def test_icp_stops_at_its_tolerance():
+    from scarp.geometry import icp
+    from scarp.geometry.registration import TOLERANCE
+
+    rng = np.random.default_rng(10)
+    # Two samplings of one ellipsoid: point-to-point ICP slides along it slowly.
+    target, source = (rng.normal(size=(n, 3)) for n in (400, 200))
+    target, source = (x / np.linalg.norm(x, axis=1, keepdims=True) * [1.0, 0.7, 0.4] for x in (target, source))
+    source = source @ np.array([[0.955, -0.296, 0.0], [0.296, 0.955, 0.0], [0.0, 0.0, 1.0]]).T + 0.05
+    default = icp(source, target, max_distance=0.5)
+    assert all(np.array_equal(a, b) for a, b in zip(default, icp(source, target, max_distance=0.5,
+                                                                 tolerance=TOLERANCE)))
+    tight = icp(source, target, max_distance=0.5, tolerance=0.0)
+    assert not np.allclose(default[0], tight[0], atol=1e-9, rtol=0)
+    # Stopping early leaves the points within a fraction of their spacing (about 0.1) of the tight run's.
+    assert np.abs(source @ default[0].T + default[1] - (source @ tight[0].T + tight[1])).max() < 0.05
 
 
 def test_registration_measures_float32_points_in_float64():

@@ -13,7 +13,7 @@ import scarp
 ROOT = Path(scarp.__file__).parent
 
 LAYERS = [
-    {"_version", "errors"},
+    {"_version", "errors", "kdtree"},
     {"io", "cluster", "open3d_import", "model"},
     {"metrics", "geometry", "viz", "info"},
     {"data"},

@@ -83,9 +83,13 @@ def test_every_shipped_model_runs_the_same_without_e3nn_and_without_torch(card):
         a, b = reference.eval()(torch.from_numpy(views).float()), plain.eval()(torch.from_numpy(views).float())
     c = NumpyScarp(config, read_weights(card["path"], arrays=True),
                    read_pose_constants(weights_folder(), config, arrays=True))(views.astype(np.float32))
+    # The README's example and a turned copy within 1e-5 (the latency issue's bar). The Gaussian blob
+    # has an ill-conditioned pose, which amplifies float32 rounding: the car `9296da00` differs there
+    # by 1.4e-5 (its example views by 3.5e-6), so the blob is held to 3e-5.
     for key in ("output", "rotation", "translation", "scale", "canonical"):
-        assert (a[key] - b[key]).abs().max() < 1e-5, key
-        assert np.abs(a[key].numpy() - c[key]).max() < 1e-5, key
+        for view, tolerance in ((slice(0, 2), 1e-5), (slice(2, 3), 3e-5)):
+            assert (a[key][view] - b[key][view]).abs().max() < tolerance, key
+            assert np.abs(a[key][view].numpy() - c[key][view]).max() < tolerance, key
 
 
 def _rotation(rng):

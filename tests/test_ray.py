@@ -78,6 +78,28 @@ def test_ray_pose_records_match_the_local_ones(cluster, scans, monkeypatch):
         np.testing.assert_allclose(remote[name]["matrix"], record["matrix"], atol=1e-6 * (1 + np.abs(record["matrix"]).max()))
 
 
+def test_ray_returns_the_low_confidence_notes(cluster, tmp_path, monkeypatch):
+    from test_free_space import _camera_frame_view
+
+    from scarp.inference.files import complete_files, pose_files
+    from scarp.inference.batch import Summary
+
+    monkeypatch.setenv("SCARP_WEIGHTS", str(cluster))
+    (tmp_path / "views").mkdir()
+    for seed in (5, 6):
+        write_points(tmp_path / "views" / f"v{seed}.ply", _camera_frame_view(seed=seed)[0])
+    inputs = [str(tmp_path / "views")]
+    local = complete_files(inputs=inputs, out=str(tmp_path / "local"), category="mug", min_confidence=1.0)
+    remote = complete_files(inputs=inputs, out=str(tmp_path / "ray"), category="mug", min_confidence=1.0, ray="local")
+    assert len(local.notes) == 2 and sorted(remote.notes) == sorted(local.notes)
+    notes = {}
+    for ray in (None, "local"):
+        summary = Summary()
+        list(pose_files(inputs=inputs, category="mug", ray=ray, summary=summary))
+        notes[ray] = sorted(summary.notes)
+    assert notes[None] == notes["local"]
+
+
 def test_ray_synth_gives_the_local_bytes(cluster, tmp_path):
     from scarp.data.synth import Recipe, synthesize
 

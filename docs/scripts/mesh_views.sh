@@ -5,9 +5,8 @@
 # About ${TRAIN_VIEWS:-700} training views per category, fewer per mesh where a category has more meshes.
 # Quaternius and Kenney meshes are y-up but the Realistic Car Pack; the bigym groceries and the LIBERO
 # mug are y-up too (their long or round axis is y in the file). Fronts (+x) were checked in pictures:
-# the Kenney chairs face +y, the Quaternius boats and the small plane -y, and are turned to +x; the
-# cars' fronts were not checked (no car model is trained on them). Writes $OUT/<split>/<category>
-# (OUT=data/meshes by default).
+# the Kenney chairs face +y, the Quaternius boats, cars and the small plane -y, and are turned to +x.
+# Writes $OUT/<split>/<category> (OUT=data/meshes by default) for the CATEGORIES given (default: all).
 set -euo pipefail
 shared=${SHARED:-../shared}
 out=${OUT:-data/meshes}
@@ -25,7 +24,7 @@ for c in bottle bowl can car chair mug plane watercraft; do
   done
 done
 for split in train val; do
-  for c in bottle bowl can car chair mug plane watercraft; do
+  for c in ${CATEGORIES:-bottle bowl can car chair mug plane watercraft}; do
     n=$(ls "$links/$split/$c" | wc -l)
     [ "$n" -gt 0 ] || continue
     views=$(( (train_views + n - 1) / n ))
@@ -35,6 +34,8 @@ for split in train val; do
       --y-up 'quaternius_basic_*' --y-up 'quaternius_transport_*' --y-up 'quaternius_small_*' \
       --y-up 'quaternius_2017_*' --y-up 'quaternius_boat*' --y-up 'quaternius_lifeboat*' --y-up 'kenney_*' \
       --y-up 'bigym_*' --y-up 'libero_*' --turn 'kenney_*=-90' --turn 'quaternius_boat*=90' \
-      --turn 'quaternius_lifeboat*=90' --turn 'quaternius_small_plane*=90' --workers 1 --overwrite
+      --turn 'quaternius_lifeboat*=90' --turn 'quaternius_small_plane*=90' \
+      --turn 'quaternius_basic_*=90' --turn 'quaternius_realistic_*=90' --turn 'quaternius_transport_*=90' \
+      --workers 1 --overwrite
   done
 done

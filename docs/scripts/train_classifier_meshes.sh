@@ -3,11 +3,16 @@
 # (docs/scripts/mesh_views.sh), then its confusion on the generated test views and the pipeline's on
 # the real views of the shared protocol (docs/scripts/score_views.py).
 # Generated data: `scarp data synth --category <c> --n 2000 --seed 0` (its test shapes are among the
-# n=6000/20000 datasets' test shapes: a shape's split follows from its seed alone).
+# n=6000/20000 datasets' test shapes: a shape's split follows from its seed alone); EXTRA names
+# folders of more datasets, one per category each (e.g. EXTRA=data/stretch, made with
+# `scarp data synth --category <c> --n 2000 --seed 5 --stretch 1.5 --out data/stretch/<c>`).
 set -euo pipefail
 run=${RUN:-runs/classifier_meshes}
 data=()
-for c in bowl bottle can mug basket plane car chair watercraft; do data+=(--data data/$c); done
+for c in bowl bottle can mug basket plane car chair watercraft; do
+  data+=(--data data/$c)
+  for extra in ${EXTRA:-}; do data+=(--data "$extra/$c"); done
+done
 for split in train val; do
   for folder in ${MESHES:-data/meshes}/$split/*; do data+=(--data "$folder"); done
 done

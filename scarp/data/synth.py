@@ -41,6 +41,8 @@ class Recipe:
         views_per_shape: views drawn of each shape.
         shard_size: samples per shard file.
         view: how each view is drawn.
+        stretch: shape augmentation; > 1 scales each view's shape along its
+            canonical axes (:func:`stretch_factors`), 1 keeps the shapes as drawn.
     """
 
     category: str
@@ -49,6 +51,7 @@ class Recipe:
     views_per_shape: int = 2
     shard_size: int = 256
     view: ViewConfig = field(default_factory=ViewConfig)
+    stretch: float = 1.0
 
     def check(self) -> "Recipe":
         category(self.category)
@@ -58,6 +61,7 @@ class Recipe:
             raise ScarpError("views per shape and shard size must be positive")
         if self.seed < 0:
             raise ScarpError(f"--seed must be non-negative, not {self.seed}")
+        _check_stretch(self.stretch)
         self.view.check()
         return self
 
@@ -120,8 +124,10 @@ def _synth_shard(task: tuple) -> int:
     for i, views in by_shape.items():
         seed_i = shape_seed(recipe.seed, i)
         shape = make_shape(recipe.category, seed_i)
-        samples += _samples(shape.vertices, shape.faces, views, seed=recipe.seed, index=i, config=recipe.view,
-                            name=recipe.category, params=shape.params_json(), seed_of_shape=seed_i)
+        for vertices, which, params in _stretched(shape.vertices, shape.faces, views, shape.params,
+                                                  stretch=recipe.stretch, seed=recipe.seed, index=i):
+            samples += _samples(vertices, shape.faces, which, seed=recipe.seed, index=i, config=recipe.view,
+                                name=recipe.category, params=json.dumps(params, sort_keys=True), seed_of_shape=seed_i)
     write_shard(Path(folder) / split / f"shard-{number:05d}.npz", _stack(samples))
     return len(samples)
 
@@ -204,7 +210,8 @@ def synthesize(*, recipe: Recipe, out: str | os.PathLike, workers: int = 1, over
                 kind=info.kind, symmetry=info.symmetry, counts={s: len(v) for s, v in items.items()},
                 recipe=dict(category=recipe.category, n=recipe.n, seed=recipe.seed,
                             views_per_shape=recipe.views_per_shape, shard_size=recipe.shard_size,
-                            split_fractions=SPLIT_FRACTIONS, view=recipe.view.to_dict()))
+                            split_fractions=SPLIT_FRACTIONS, view=recipe.view.to_dict(),
+                            **({"stretch": recipe.stretch} if recipe.stretch != 1.0 else {})))
     _write_meta(folder, meta)
     return meta
 
@@ -279,6 +286,24 @@ def stretch_factors(stretch: float, *, seed: int, index: int, view: int) -> list
     return [round(float(f), 4) for f in np.exp(rng.uniform(-np.log(stretch), np.log(stretch), 3))]
 
 
+def _stretched(vertices: np.ndarray, faces: np.ndarray, views: Sequence[int], params: dict, *, stretch: float,
+               seed: int, index: int) -> list[tuple[np.ndarray, Sequence[int], dict]]:
+    """(vertices (V, 3), view indices, params) groups: unstretched, every view sees the one mesh (one
+    ray-casting scene); stretched, each view its own mesh, its factors in its params."""
+    if stretch == 1.0:
+        return [(vertices, views, params)]
+    groups = []
+    for v in views:
+        factors = stretch_factors(stretch, seed=seed, index=index, view=v)
+        groups.append((stretch_mesh(vertices, faces, factors), [v], {**params, "stretch": factors}))
+    return groups
+
+
+def _check_stretch(stretch: float) -> None:
+    if not stretch >= 1.0:
+        raise ScarpError(f"--stretch must be at least 1 (1: the shapes as they are), not {stretch}")
+
+
 def _mesh_shard(task: tuple) -> int:
     files, root, name, ups, turns, views, seed, config, split, number, folder, first, stretch = task
     from scarp.io import read_mesh
@@ -291,14 +316,8 @@ def _mesh_shard(task: tuple) -> int:
         if turn:
             vertices = turn_mesh(vertices, turn)
             source["turn"] = turn
-        # Unstretched, every view sees the one mesh (one ray-casting scene); stretched, each its own.
-        shapes = [(vertices, range(views), source)]
-        if stretch != 1.0:
-            shapes = []
-            for v in range(views):
-                factors = stretch_factors(stretch, seed=seed, index=first + offset, view=v)
-                shapes.append((stretch_mesh(vertices, faces, factors), [v], {**source, "stretch": factors}))
-        for shaped, which, params in shapes:
+        for shaped, which, params in _stretched(vertices, faces, range(views), source, stretch=stretch, seed=seed,
+                                                index=first + offset):
             samples += _samples(shaped, faces, which, seed=seed, index=first + offset, config=config, name=name,
                                 params=json.dumps(params), seed_of_shape=first + offset)
     write_shard(Path(folder) / split / f"shard-{number:05d}.npz", _stack(samples))
@@ -313,12 +332,14 @@ def record_mesh(meta: dict, shape_seed: int, params: str) -> tuple[np.ndarray, n
         shape_seed: the record's ``shape_seed``.
         params: the record's ``params`` (JSON).
     """
+    info = json.loads(params)
     if meta.get("source") != "meshes":
         shape = make_shape(meta["category"], int(shape_seed))
+        if "stretch" in info:
+            return stretch_mesh(shape.vertices, shape.faces, info["stretch"]), shape.faces
         return shape.vertices, shape.faces
     from scarp.io import read_mesh
 
-    info = json.loads(params)
     path = Path(meta["recipe"]["folder"]) / info["source"]
     if not path.exists():
         raise ScarpError(f"{path}: the mesh of this dataset's records is gone (its path is relative to the "
@@ -356,8 +377,7 @@ def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.
         raise ScarpError(f"--views must be at least 1, not {views}")
     if split not in SPLITS:
         raise ScarpError(f"--split must be one of {', '.join(SPLITS)}, not {split!r}")
-    if not stretch >= 1.0:
-        raise ScarpError(f"--stretch must be at least 1 (1: the meshes as they are), not {stretch}")
+    _check_stretch(stretch)
     root = Path(folder)
     if not root.is_dir():
         raise ScarpError(f"{folder}: is not a folder of meshes")

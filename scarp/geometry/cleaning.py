@@ -10,7 +10,8 @@ what a 160x120 one does and its spacing is as even:
 2. a dominant plane, when it looks like a support (:func:`support_plane`);
 3. everything but the object's cluster (:func:`object_cluster`).
 
-scipy's KD-tree and sparse graph routines do the work rather than open3d's
+KD-trees (pykdtree's for the neighbours, scipy's for the pairs) and scipy's sparse graph
+routines do the work rather than open3d's
 ``remove_statistical_outlier``, ``segment_plane`` and ``cluster_dbscan``:
 importing open3d costs more than a second of every ``scarp complete`` start,
 and its RANSAC is not seeded. The tests check the first step against open3d's.
@@ -49,14 +50,28 @@ def statistical_inliers(points: np.ndarray, *, neighbours: int = 20, std_ratio: 
     Returns:
         (N,) bool.
     """
-    from scipy.spatial import cKDTree
+    return _inliers_and_spacing(points, neighbours=neighbours, std_ratio=std_ratio)[0]
+
+
+def _inliers_and_spacing(points: np.ndarray, *, neighbours: int = 20, std_ratio: float = 2.0) -> tuple[np.ndarray, float]:
+    """:func:`statistical_inliers` of ``points`` (N, 3), and the median distance of an inlier to its
+    nearest other inlier, read off the same neighbour lists (the KD-tree is built once)."""
+    from scarp.kdtree import Tree
 
     k = min(neighbours, len(points) - 1)
     if k < 1:
-        return np.ones(len(points), dtype=bool)
-    distance, _ = cKDTree(points).query(points, k=k + 1)
+        return np.ones(len(points), dtype=bool), 0.0
+    distance, index = Tree(points).query(points, k=k + 1)
     mean = distance[:, 1:].mean(axis=1)
-    return mean <= mean.mean() + std_ratio * mean.std()
+    inliers = mean <= mean.mean() + std_ratio * mean.std()
+    # Each inlier's nearest inlier is the first inlier in its list; one with none listed asks anew.
+    listed = inliers[index[inliers, 1:]]
+    found = listed.any(axis=1)
+    nearest = distance[inliers, 1:][np.arange(len(listed)), listed.argmax(axis=1)]
+    if not found.all():
+        kept = points[inliers]
+        nearest[~found] = Tree(kept).query(kept[~found], k=2)[0][:, 1]
+    return inliers, float(np.median(nearest)) if len(nearest) else 0.0
 
 
 def fit_plane(points: np.ndarray, *, threshold: float, rng: np.random.Generator,
@@ -81,7 +96,10 @@ def fit_plane(points: np.ndarray, *, threshold: float, rng: np.random.Generator,
         return np.zeros(4), np.zeros(len(points), dtype=bool)
     normals = normals[usable] / length[usable, None]
     offsets = -np.einsum("ij,ij->i", triples[usable, 0], normals)
-    counts = (np.abs(points @ normals.T + offsets) <= threshold).sum(axis=0)
+    distances = points @ normals.T
+    distances += offsets
+    # In place, and counted by count_nonzero: a boolean sum along an axis costs several times more.
+    counts = np.count_nonzero(np.abs(distances, out=distances) <= threshold, axis=0)
     k = int(np.argmax(counts))
     best = (normals[k], offsets[k])
     inliers = np.abs(points @ best[0] + best[1]) <= threshold
@@ -206,9 +224,8 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096) ->
         a :class:`Cleaned`. Where the cleaning would leave less than 5 % of the
         points, the input is kept whole instead (``kept`` all true).
     """
-    from scipy.spatial import cKDTree
-
     from scarp.geometry.thinning import even_thinning
+    from scarp.kdtree import Tree
 
     points = np.asarray(points, dtype=np.float64)
     rng = np.random.default_rng(seed)
@@ -216,8 +233,7 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096) ->
     # subsample's clumps and holes set the spacing-based steps off.
     sample = points if len(points) <= max_points else points[even_thinning(points, max_points)[0]]
     everything = Cleaned(sample, np.ones(len(points), dtype=bool), None)
-    mask = statistical_inliers(sample)
-    spacing = float(np.median(cKDTree(sample[mask]).query(sample[mask], k=2)[0][:, 1]))
+    mask, spacing = _inliers_and_spacing(sample)
     if not spacing > 0:
         return everything
     plane, on_plane = support_plane(sample[mask], rng=rng, threshold=1.5 * spacing)
@@ -234,6 +250,6 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096) ->
     else:
         # An input point belongs to the object when a kept sample point is within reach of it
         # and nearer than any dropped one.
-        distance, index = cKDTree(sample).query(points, k=1)
+        distance, index = Tree(sample).query(points)
         kept = mask[index] & (distance <= 3 * spacing)
     return Cleaned(kept_points, kept, plane)

@@ -55,7 +55,7 @@ def _pixels(points: np.ndarray, viewpoint: np.ndarray, basis: np.ndarray):
 
 
 def _seen_rays(seen: np.ndarray, viewpoint: np.ndarray):
-    from scipy.spatial import cKDTree
+    from scarp.kdtree import Tree
 
     basis = _projection(seen, viewpoint)
     if basis is None:
@@ -63,7 +63,7 @@ def _seen_rays(seen: np.ndarray, viewpoint: np.ndarray):
     pixels, ranges, ahead = _pixels(seen, viewpoint, basis)
     if not ahead.all():
         return None
-    tree = cKDTree(pixels)
+    tree = Tree(pixels)
     spacing = float(np.median(tree.query(pixels, k=2)[0][:, 1]))
     if not spacing > 0:
         return None
@@ -72,12 +72,6 @@ def _seen_rays(seen: np.ndarray, viewpoint: np.ndarray):
 
 def _rms_radius(points: np.ndarray) -> float:
     return float(np.sqrt(((points - points.mean(axis=0)) ** 2).sum(axis=1).mean()))
-
-
-def _nearest_range(tree, ranges: np.ndarray, pixels: np.ndarray, radius: float, k: int = 16) -> np.ndarray:
-    """The least range of the seen rays (at most ``k``) within ``radius`` of each pixel, inf if none."""
-    _, index = tree.query(pixels, k=k, distance_upper_bound=radius)
-    return np.append(ranges, np.inf)[index].min(axis=1)
 
 
 def single_view(seen: np.ndarray, viewpoint: np.ndarray, *, hidden: float = HIDDEN, margin: float = MARGIN) -> bool:
@@ -103,9 +97,16 @@ def _one_view(seen: np.ndarray, viewpoint: np.ndarray, *, hidden: float, margin:
     rays = _seen_rays(seen, viewpoint)
     if rays is None:
         return None
-    _, tree, pixels, ranges, spacing = rays
-    nearest = _nearest_range(tree, ranges, pixels, 0.5 * spacing)
-    return rays if np.mean(ranges > nearest + margin * _rms_radius(seen)) <= hidden else None
+    from scipy.spatial import cKDTree
+
+    _, _, pixels, ranges, spacing = rays
+    # Pairs of rays within half a spacing are few in one camera's view: find them by radius.
+    first, second = cKDTree(pixels).query_pairs(0.5 * spacing, output_type="ndarray").T
+    gap = margin * _rms_radius(seen)
+    behind = np.zeros(len(seen), dtype=bool)
+    behind[first[ranges[first] > ranges[second] + gap]] = True
+    behind[second[ranges[second] > ranges[first] + gap]] = True
+    return rays if behind.mean() <= hidden else None
 
 
 def free_space_agreement(points: np.ndarray, seen: np.ndarray, viewpoint: np.ndarray, *,
@@ -154,10 +155,11 @@ def _agreement(points, seen, viewpoint, rays, *, silhouette: float, ray: float, 
         return agree
     basis, tree, _, seen_ranges, spacing = rays
     pixels, ranges, ahead = _pixels(points, viewpoint, basis)
-    distance, _ = tree.query(pixels[ahead], k=1)
-    outside = distance > silhouette * spacing
-    gap = margin * _rms_radius(seen)
-    nearest = _nearest_range(tree, seen_ranges, pixels[ahead], ray * spacing)
-    in_front = np.isfinite(nearest) & (ranges[ahead] < nearest - gap)
+    # One query serves both tests: the seen rays nearest first, out to the wider of the two reaches.
+    distance, index = tree.query(pixels[ahead], k=16, bound=max(silhouette, ray) * spacing)
+    outside = distance[:, 0] > silhouette * spacing
+    vouching = np.where(distance <= ray * spacing, np.append(seen_ranges, np.inf)[index], np.inf)
+    nearest = vouching.min(axis=1)
+    in_front = np.isfinite(nearest) & (ranges[ahead] < nearest - margin * _rms_radius(seen))
     agree[np.flatnonzero(ahead)] = ~(outside | in_front)
     return agree

@@ -12,8 +12,14 @@ from __future__ import annotations
 import numpy as np
 
 
+TOLERANCE = 3e-3
+"""ICP's default stopping tolerance. On 150 generated validation views each of mug, chair and bowl
+(``scarp eval --split val --limit 150 --refine``) it gave CDs within 0.3 % of running to 1e-7,
+no worse in any of the three, in fewer steps."""
+
+
 def icp(source: np.ndarray, target: np.ndarray, *, max_distance: float, iterations: int = 30,
-        tolerance: float = 1e-7) -> tuple[np.ndarray, np.ndarray]:
+        tolerance: float = TOLERANCE) -> tuple[np.ndarray, np.ndarray]:
     """The rigid motion that puts ``source`` onto the surface sampled by ``target``.
 
     Pairs farther apart than ``max_distance`` are left out of each step.
@@ -31,16 +37,16 @@ def icp(source: np.ndarray, target: np.ndarray, *, max_distance: float, iteratio
         ``source @ R.T + t`` on the target; identity when fewer than three
         pairs fall within ``max_distance``.
     """
-    from scipy.spatial import cKDTree
+    from scarp.kdtree import Tree
 
     source = np.asarray(source, dtype=np.float64)
-    target = np.asarray(target, dtype=np.float64)
-    tree = cKDTree(target)
+    tree = Tree(target)
+    target = tree.points
     rotation, translation = np.eye(3), np.zeros(3)
     previous = np.inf
     for _ in range(iterations):
         moved = source @ rotation.T + translation
-        distance, index = tree.query(moved, k=1, distance_upper_bound=max_distance)
+        distance, index = tree.query(moved, bound=max_distance)
         keep = np.isfinite(distance)
         if keep.sum() < 3:
             break
@@ -49,8 +55,9 @@ def icp(source: np.ndarray, target: np.ndarray, *, max_distance: float, iteratio
             break
         previous = error
         a, b = source[keep], target[index[keep]]
-        a_mean, b_mean = a.mean(axis=0), b.mean(axis=0)
-        rotation = kabsch(a - a_mean, b - b_mean)
+        a_mean, b_mean = a.sum(axis=0) / len(a), b.sum(axis=0) / len(b)
+        # The centred sets' cross-covariance without centring copies of them.
+        rotation = _kabsch_of(a.T @ b - len(a) * np.outer(a_mean, b_mean))
         translation = b_mean - a_mean @ rotation.T
     return rotation, translation
 
@@ -64,18 +71,24 @@ def kabsch(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     Returns:
         (3, 3) rotation matrix.
     """
-    u, _, vt = np.linalg.svd(a.T @ b)
+    return _kabsch_of(a.T @ b)
+
+
+def _kabsch_of(covariance: np.ndarray) -> np.ndarray:
+    """The rotation of :func:`kabsch` from the (3, 3) cross-covariance ``a.T @ b``."""
+    u, _, vt = np.linalg.svd(covariance)
     # Flip the least significant axis where the best orthogonal map is a reflection.
-    d = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
-    return vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+    if np.linalg.det(u) * np.linalg.det(vt) < 0:
+        vt = vt * np.array([1.0, 1.0, -1.0])[:, None]
+    return vt.T @ u.T
 
 
 def truncated_error(source: np.ndarray, target: np.ndarray, max_distance: float) -> float:
     """Mean over ``source`` (N, 3) of the distance to the nearest ``target`` (M, 3) point, each
     capped at ``max_distance``: a robust measure of how well ``target`` explains ``source``."""
-    from scipy.spatial import cKDTree
+    from scarp.kdtree import Tree
 
-    return float(np.minimum(cKDTree(target).query(source, k=1)[0], max_distance).mean())
+    return float(np.minimum(Tree(target).query(source)[0], max_distance).mean())
 
 
 def half_turn(axis: np.ndarray, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -113,6 +126,8 @@ def align_to_observed(completion: np.ndarray, observed: np.ndarray, *, reach: fl
         start = completion @ start_rotation.T + start_shift
         rotation, translation = icp(observed, start, max_distance=reach * radius, iterations=iterations)
         fix, shift = rotation.T, -translation @ rotation
+        if len(starts) == 1:
+            return fix @ start_rotation, start_shift @ fix.T + shift
         error = truncated_error(observed, start @ fix.T + shift, reach * radius)
         if error < best_error:
             best, best_error = (fix @ start_rotation, start_shift @ fix.T + shift), error

@@ -140,8 +140,8 @@ def written_points(result: Completion, cloud: np.ndarray, *, merge: bool = False
 
 LOW_CONFIDENCE = 0.5
 """Below this :attr:`~scarp.inference.completer.Completion.confidence` a completion is reported as
-doubtful: on camera views of six shapes of none of the nine categories it flagged 60 % of them, on
-those of the held-out meshes of ``../shared/train_meshes`` 16 % (docs/results.md)."""
+doubtful: on camera views of six shapes of none of the nine categories it flagged 62 % of them, on
+those of the held-out meshes of ``../shared/train_meshes`` 18 % (docs/results.md)."""
 
 
 def low_confidence_note(source: str, completion: Completion, advice: str = "") -> str:

@@ -76,11 +76,11 @@ def explained_fraction(observed: np.ndarray, completion: np.ndarray) -> float:
         observed: (N, 3) observed points.
         completion: (M, 3) completed points, M >= 2, in the same frame.
     """
-    from scipy.spatial import cKDTree
+    from scarp.kdtree import Tree
 
-    tree = cKDTree(completion)
+    tree = Tree(completion)
     spacing = np.median(tree.query(completion, k=2)[0][:, 1])
-    return float(np.mean(tree.query(observed, k=1)[0] <= spacing))
+    return float(np.mean(tree.query(observed)[0] <= spacing))
 
 
 @dataclass(frozen=True)

@@ -46,8 +46,11 @@ class _CompleteActor:
         summary = Summary()
         complete_batch(items, self.models, summary, target=lambda item: targets[item.source], **self.options)
         failed = dict(summary.failures)
+        # Each note starts with its file's name: it goes back with that file.
+        notes = {i.source: "\n".join(n for n in summary.notes if n.startswith(f"{i.source}: ")) for i in items}
         return {"source": np.array([i.source for i in items]),
-                "message": np.array([failed.get(i.source, "") for i in items])}
+                "message": np.array([failed.get(i.source, "") for i in items]),
+                "note": np.array([notes[i.source] for i in items])}
 
 
 class _PoseActor:
@@ -64,20 +67,24 @@ class _PoseActor:
 
         import numpy as np
 
-        from scarp.inference.batch import Item, best_completions, pose_record, read_item, viewpoint_of
+        from scarp.inference.batch import (LOW_CONFIDENCE, Item, best_completions, low_confidence_note, pose_record,
+                                           read_item, viewpoint_of)
 
-        records, messages = [], []
+        records, messages, notes = [], [], []
         for source in (str(s) for s in block["source"]):
             try:
                 cloud = read_item(Item(source, Path(source).name), self.format, self.sample)
                 completion = best_completions(self.models, [cloud.points], [viewpoint_of(self.viewpoint, cloud)])[0]
                 records.append(json.dumps(pose_record(source, completion)))
                 messages.append("")
+                low = completion.confidence is not None and completion.confidence < LOW_CONFIDENCE
+                notes.append(low_confidence_note(source, completion) if low else "")
             except ScarpError as error:
                 records.append("")
                 messages.append(str(error))
+                notes.append("")
         return {"source": np.array(list(block["source"])), "record": np.array(records),
-                "message": np.array(messages)}
+                "message": np.array(messages), "note": np.array(notes)}
 
 
 def _dataset(ray, rows: list[dict], actor, options: dict):
@@ -88,14 +95,16 @@ def _dataset(ray, rows: list[dict], actor, options: dict):
 
 def complete_on_ray(*, address: str, items: Sequence, target: Callable, summary, progress=None, **options) -> None:
     """Complete ``items`` (:class:`~scarp.inference.batch.Item`) on Ray, writing each to ``target(item)``;
-    counts and failures go to ``summary`` as on the local path."""
+    counts, failures and notes go to ``summary`` as on the local path."""
     ray = start_ray(address)
     rows = [dict(source=i.source, relative=str(i.relative), folder=i.folder or "", target=target(i)) for i in items]
     if not rows:
         return
     targets = {row["source"]: row["target"] for row in rows}
     for block in _dataset(ray, rows, _CompleteActor, options).iter_batches(batch_size=None, batch_format="numpy"):
-        for source, message in zip(block["source"], block["message"]):
+        for source, message, note in zip(block["source"], block["message"], block["note"]):
+            if note:
+                summary.notes += str(note).split("\n")
             if message:
                 summary.failures.append((str(source), str(message)))
             else:
@@ -106,7 +115,8 @@ def complete_on_ray(*, address: str, items: Sequence, target: Callable, summary,
 
 
 def pose_on_ray(*, address: str, items: Sequence, summary, progress=None, **options):
-    """The pose records of ``items`` computed on Ray, in the order they finish; failures go to ``summary``."""
+    """The pose records of ``items`` computed on Ray, in the order they finish; failures and notes go to
+    ``summary``."""
     import json
 
     ray = start_ray(address)
@@ -114,7 +124,9 @@ def pose_on_ray(*, address: str, items: Sequence, summary, progress=None, **opti
     if not rows:
         return
     for block in _dataset(ray, rows, _PoseActor, options).iter_batches(batch_size=None, batch_format="numpy"):
-        for source, record, message in zip(block["source"], block["record"], block["message"]):
+        for source, record, message, note in zip(block["source"], block["record"], block["message"], block["note"]):
+            if note:
+                summary.notes.append(str(note))
             if message:
                 summary.failures.append((str(source), str(message)))
             else:

@@ -54,13 +54,13 @@ def _nearest(query: np.ndarray, points: np.ndarray, k: int) -> tuple[np.ndarray,
     """The ``k`` nearest ``points`` (B, N, 3) of each ``query`` (B, M, 3), nearest first: indices
     (B, M, k) and distances (B, M, k), from a KD-tree per cloud (faster here than a partial sort
     of every distance)."""
-    from scipy.spatial import cKDTree
+    from scarp.kdtree import Tree
 
     k = min(k, points.shape[1])
     index = np.empty(query.shape[:2] + (k,), dtype=np.int64)
     distance = np.empty(query.shape[:2] + (k,), dtype=query.dtype)
     for row, (q, p) in enumerate(zip(query, points)):
-        found, near = cKDTree(p).query(q, k=k)
+        found, near = Tree(p).query(q, k=k)
         index[row], distance[row] = np.reshape(near, (len(q), k)), np.reshape(found, (len(q), k))
     return index, distance
 

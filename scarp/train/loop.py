@@ -75,9 +75,12 @@ def network_inputs(partial: np.ndarray, count: int, *, workers: int = 1) -> np.n
     the views' density, farthest-point sampled), in their own frame and units: (S, count, 3)."""
     jobs = [(view, count, partial.shape[1]) for view in partial.astype(np.float64)]
     if workers > 1:
+        import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        with ProcessPoolExecutor(workers) as pool:
+        # spawn: a child forked after torch ran its OpenMP threads hangs in pykdtree's queries,
+        # which bind to torch's OpenMP runtime where torch loaded first.
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             return np.stack(list(pool.map(_prepared_view, jobs, chunksize=64)))
     return np.stack([_prepared_view(job) for job in jobs])
 

@@ -9,7 +9,6 @@ parameter space.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from typing import Callable
 
@@ -69,9 +68,6 @@ class Shape:
     seed: int
     params: dict
     front: np.ndarray
-
-    def params_json(self) -> str:
-        return json.dumps(self.params, sort_keys=True)
 
 
 def category(name: str) -> Category:
