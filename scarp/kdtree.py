@@ -43,10 +43,7 @@ class Tree:
         count = len(self.points)
         queries = np.ascontiguousarray(queries, dtype=np.float64)
         found = min(k, count)
-        if bound is None:
-            distance, index = self._tree.query(queries, k=found)
-        else:
-            distance, index = self._tree.query(queries, k=found, distance_upper_bound=bound)
+        distance, index = self._tree.query(queries, k=found, distance_upper_bound=bound)
         index = index.astype(np.int64)
         if found < k:
             missing = (len(queries), k - found)

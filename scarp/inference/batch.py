@@ -144,8 +144,12 @@ doubtful: on camera views of six shapes of none of the nine categories it flagge
 those of the held-out meshes of ``../shared/train_meshes`` 18 % (docs/results.md)."""
 
 
-def low_confidence_note(source: str, completion: Completion, advice: str = "") -> str:
-    """The note for the user about a completion whose confidence is low, ``advice`` appended."""
+def low_confidence_note(source: str, completion: Completion, advice: str = "",
+                        below: float = LOW_CONFIDENCE) -> str | None:
+    """The note for the user about a completion whose confidence is below ``below``, ``advice``
+    appended; None for one above it or without a confidence (no viewpoint applied)."""
+    if completion.confidence is None or completion.confidence >= below:
+        return None
     evidence = f"score {completion.score:.2f}"
     if completion.free_space is not None:
         evidence += f", free space {completion.free_space:.2f}"
@@ -183,9 +187,10 @@ def complete_batch(batch: list[Item], models: Sequence[Completer], summary: Summ
         if result is None:
             continue
         fallback = result.confidence is not None and result.confidence < min_confidence
-        if result.confidence is not None and result.confidence < max(LOW_CONFIDENCE, min_confidence):
-            advice = "wrote the scan unchanged" if fallback else "--min-confidence writes such scans unchanged"
-            summary.notes.append(low_confidence_note(item.source, result, advice))
+        advice = "wrote the scan unchanged" if fallback else "--min-confidence writes such scans unchanged"
+        note = low_confidence_note(item.source, result, advice, below=max(LOW_CONFIDENCE, min_confidence))
+        if note:
+            summary.notes.append(note)
         points = cloud.points if fallback else written_points(result, cloud.points, merge=merge, observed=observed)
         path = target(item)
         try:

@@ -17,8 +17,8 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 
 from scarp.errors import ScarpError
-from scarp.inference.batch import (LOW_CONFIDENCE, Item, Summary, best_completions, complete_batch, completers,
-                                   load_batch, low_confidence_note, pose_record, read_item, viewpoint_of)
+from scarp.inference.batch import (Item, Summary, best_completions, complete_batch, completers, load_batch,
+                                   low_confidence_note, pose_record, read_item, viewpoint_of)
 
 BATCH = 32
 
@@ -227,9 +227,8 @@ _worker_models: dict = {}
 def _start_worker(threads: int) -> None:
     import signal
 
-    import torch
-
-    torch.set_num_threads(threads)
+    # The numpy networks need no torch; a model that does imports it later, with this share of threads.
+    os.environ["OMP_NUM_THREADS"] = str(threads)
     # The pool ends its workers with SIGTERM after a Ctrl-C: let a file being written clean up.
     signal.signal(signal.SIGTERM, _interrupt)
 
@@ -291,8 +290,9 @@ def pose_files(*, inputs: Sequence[str], category: str = "auto", weights: str | 
                 summary.failures.append((item.source, str(error)))
                 continue
             summary.done += 1
-            if completion.confidence is not None and completion.confidence < LOW_CONFIDENCE:
-                summary.notes.append(low_confidence_note(item.source, completion))
+            note = low_confidence_note(item.source, completion)
+            if note:
+                summary.notes.append(note)
             yield pose_record(item.source, completion)
         if progress:
             progress(len(batch))

@@ -67,8 +67,8 @@ class _PoseActor:
 
         import numpy as np
 
-        from scarp.inference.batch import (LOW_CONFIDENCE, Item, best_completions, low_confidence_note, pose_record,
-                                           read_item, viewpoint_of)
+        from scarp.inference.batch import (Item, best_completions, low_confidence_note, pose_record, read_item,
+                                           viewpoint_of)
 
         records, messages, notes = [], [], []
         for source in (str(s) for s in block["source"]):
@@ -77,8 +77,7 @@ class _PoseActor:
                 completion = best_completions(self.models, [cloud.points], [viewpoint_of(self.viewpoint, cloud)])[0]
                 records.append(json.dumps(pose_record(source, completion)))
                 messages.append("")
-                low = completion.confidence is not None and completion.confidence < LOW_CONFIDENCE
-                notes.append(low_confidence_note(source, completion) if low else "")
+                notes.append(low_confidence_note(source, completion) or "")
             except ScarpError as error:
                 records.append("")
                 messages.append(str(error))
