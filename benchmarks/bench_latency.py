@@ -24,7 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from timing import median_call
+from timing import median_call, median_calls
 
 EXAMPLE = Path(__file__).parents[1] / "examples" / "mug_partial.ply"
 
@@ -57,9 +57,8 @@ def warm_call(repeat: int) -> None:
     config = completer.model.config
     prepared = prepare_input(points, size=config.input_points, view_points=completer.view_points)
     inputs = prepared.local[None].astype(np.float32)
-    with one_blas_thread():  # as the call runs it
-        network = median_call(lambda: completer.model(inputs), repeat)
-    whole = median_call(lambda: completer.complete(points), repeat)
+    with one_blas_thread():  # as the call runs it; the two in turn, as this machine's speed drifts
+        network, whole = median_calls([lambda: completer.model(inputs), lambda: completer.complete(points)], repeat)
     others = {}
     for name, constants in (("torch, plain pose layers", read_pose_constants(weights_folder(), config)),
                             ("torch, e3nn's layers", None)):

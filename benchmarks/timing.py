@@ -16,3 +16,17 @@ def median_call(call, repeat: int) -> float:
         call()
         times.append(time.perf_counter() - start)
     return statistics.median(times)
+
+
+def median_calls(calls, repeat: int) -> list[float]:
+    """Median seconds of ``repeat`` calls of each of ``calls``, taken in turn (one of each per round,
+    after a round to warm up), so that a machine whose speed drifts slows them alike and their
+    ratios hold."""
+    times = [[] for _ in calls]
+    for round in range(repeat + 1):
+        for call, kept in zip(calls, times):
+            start = time.perf_counter()
+            call()
+            if round:
+                kept.append(time.perf_counter() - start)
+    return [statistics.median(kept) for kept in times]

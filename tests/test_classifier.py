@@ -171,6 +171,47 @@ def test_candidates_renormalise_over_installed_models_and_add_the_runner_up(weig
     assert [[name for name, _ in row] for row in _auto(weights).candidates(np.array([[0.3, 0.2, 0.5]]))] == [["mug"]]
 
 
+def test_with_the_cameras_evidence_more_candidates_run_below_the_camera_threshold(weights):
+    # mug and bowl are installed (can is not): at most two candidates.
+    auto = _auto(weights, threshold=0.7, camera_threshold=0.9, camera_top=3)
+    rows = np.array([[0.8, 0.2, 0.0], [0.95, 0.05, 0.0], [0.6, 0.35, 0.05]])
+    assert [[name for name, _ in options] for options in auto.candidates(rows)] == [["mug"], ["mug"], ["mug", "bowl"]]
+    seen = auto.candidates(rows, [True, False, True])
+    assert [[name for name, _ in options] for options in seen] == [["mug", "bowl"], ["mug"], ["mug", "bowl"]]
+    assert [name for name, _ in auto.candidates(rows[1:2], [True])[0]] == ["mug"]
+
+
+def test_evidence_weighs_the_agreement_against_the_probability():
+    from scarp.inference.classify import AGREEMENT_WEIGHT, evidence
+
+    assert evidence(0.5, 0.8) == pytest.approx(np.log(0.5) + AGREEMENT_WEIGHT * np.log(0.8))
+    # A less probable category whose completion agrees better with the camera wins...
+    assert evidence(0.3, 0.9) > evidence(0.6, 0.8)
+    # ...but not on a hair's difference in agreement.
+    assert evidence(0.3, 0.801) < evidence(0.6, 0.8)
+    assert np.isfinite(evidence(0.0, 0.0))
+
+
+def test_auto_keeps_the_candidate_with_the_best_evidence_where_the_camera_saw(weights):
+    from scarp.inference.classify import evidence
+    from scarp.inference.completer import prepare_inputs
+
+    # The front of a ball seen by a camera at the origin: one view, so the camera's evidence applies.
+    directions = np.random.default_rng(5).normal(size=(4000, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    view = directions[directions[:, 2] < -0.2] * 0.1 + [0.02, -0.01, 1.0]
+    auto = _auto(weights, camera_threshold=1.01, camera_top=3)
+    result = auto.complete(view, viewpoint=np.zeros(3))
+    assert result.free_space is not None
+    prepared = prepare_inputs([view], size=auto.input_points, view_points=auto.view_points)
+    options = auto.candidates(auto.classifier.probabilities(prepared[0].local[None]), [True])[0]
+    assert len(options) == 2
+    runs = {name: auto.model(name).complete_prepared(prepared, viewpoints=[np.zeros(3)])[0] for name, _ in options}
+    best = max(options, key=lambda o: evidence(o[1], runs[o[0]].agreement))
+    assert result.category == best[0] and result.probability == pytest.approx(best[1])
+    np.testing.assert_allclose(result.points, runs[best[0]].points, atol=1e-12)
+
+
 def test_auto_completion_is_the_chosen_models_own(weights):
     from scarp import Completer
     from scarp.inference.completer import prepare_input

@@ -222,14 +222,23 @@ def test_float32_clouds_are_judged_as_float64_ones():
     assert single_view(seen.astype(np.float32), np.zeros(3, np.float32)) == single_view(seen, np.zeros(3))
 
 
-def test_confidence_is_the_geometric_mean_of_score_and_free_space():
+def test_confidence_is_the_geometric_mean_of_score_free_space_and_probability():
+    from dataclasses import replace
+
     from scarp import Completer
 
     points, _ = _camera_frame_view()
     completer = Completer.from_pretrained("mug")
     seen = completer.complete(points)
-    assert seen.confidence == pytest.approx(np.sqrt(seen.score * seen.free_space), rel=1e-12)
-    assert completer.complete(points, viewpoint=None).confidence is None
+    assert 0 < seen.free_space < 1 and 0 < seen.score < 1
+    assert seen.agreement == pytest.approx(np.sqrt(seen.score * seen.free_space), rel=1e-12)
+    # The category given: no probability, the agreement alone.
+    assert seen.confidence == seen.agreement
+    chosen = replace(seen, probability=0.6)
+    assert chosen.confidence == pytest.approx((0.6 * seen.score * seen.free_space) ** (1 / 3), rel=1e-12)
+    assert chosen.agreement == seen.agreement
+    blind = completer.complete(points, viewpoint=None)
+    assert blind.confidence is None and blind.agreement is None
 
 
 def test_min_confidence_writes_the_scan_unchanged_and_says_so(tmp_path):

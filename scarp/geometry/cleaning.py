@@ -75,20 +75,23 @@ def _inliers_and_spacing(points: np.ndarray, *, neighbours: int = 20, std_ratio:
 
 
 def fit_plane(points: np.ndarray, *, threshold: float, rng: np.random.Generator,
-              iterations: int = 200) -> tuple[np.ndarray, np.ndarray]:
-    """The plane through most points: RANSAC on point triples, then least squares on its inliers.
+              iterations: int = 200, scored: int = 256) -> tuple[np.ndarray, np.ndarray]:
+    """The plane through most points: RANSAC on point triples, each counted on a random subset of
+    the points, then least squares on the best one's inliers among all of them.
 
     Args:
         points: (N, 3), N >= 3.
         threshold: largest distance of an inlier to the plane.
-        rng: draws the triples.
+        rng: draws the triples and the subset (with replacement).
         iterations: triples tried.
+        scored: points the triples are counted on (all where N is at most this).
 
     Returns:
         ``plane`` (4,) as ``(n, d)`` with unit ``n``, and ``inliers`` (N,) bool.
     """
     # Drawn with replacement, in one call: a triple that repeats a point has no normal and is skipped.
-    triples = points[rng.integers(len(points), size=(iterations, 3))]
+    draws = rng.integers(len(points), size=3 * iterations + scored)
+    triples = points[draws[:3 * iterations]].reshape(iterations, 3, 3)
     normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
     length = np.linalg.norm(normals, axis=1)
     usable = length > 1e-12
@@ -96,8 +99,11 @@ def fit_plane(points: np.ndarray, *, threshold: float, rng: np.random.Generator,
         return np.zeros(4), np.zeros(len(points), dtype=bool)
     normals = normals[usable] / length[usable, None]
     offsets = -np.einsum("ij,ij->i", triples[usable, 0], normals)
-    distances = points @ normals.T
-    distances += offsets
+    # A plane worth finding holds a good share of the points, so a subset, in float32, ranks the
+    # triples as all of them would; the least squares below sees every point in float64.
+    counted = points if len(points) <= scored else points[draws[3 * iterations:]]
+    distances = counted.astype(np.float32) @ normals.T.astype(np.float32)
+    distances += offsets.astype(np.float32)
     # In place, and counted by count_nonzero: a boolean sum along an axis costs several times more.
     counts = np.count_nonzero(np.abs(distances, out=distances) <= threshold, axis=0)
     k = int(np.argmax(counts))
@@ -163,7 +169,8 @@ def _is_support(points: np.ndarray, plane: np.ndarray, inliers: np.ndarray, *, m
         return x - np.outer(x @ plane[:3] + plane[3], plane[:3])
 
     def in_plane_radius(x: np.ndarray) -> float:
-        return float(np.sqrt(((flat(x) - flat(x).mean(axis=0)) ** 2).sum(axis=1).mean()))
+        shadow = flat(x)
+        return float(np.sqrt(((shadow - shadow.mean(axis=0)) ** 2).sum(axis=1).mean()))
 
     if in_plane_radius(points[inliers]) < min_spread * in_plane_radius(rest):
         return False

@@ -140,8 +140,9 @@ def written_points(result: Completion, cloud: np.ndarray, *, merge: bool = False
 
 LOW_CONFIDENCE = 0.5
 """Below this :attr:`~scarp.inference.completer.Completion.confidence` a completion is reported as
-doubtful: on camera views of six shapes of none of the nine categories it flagged 62 % of them, on
-those of the held-out meshes of ``../shared/train_meshes`` 18 % (docs/results.md)."""
+doubtful: under ``--category auto``, on camera views of six shapes of none of the nine categories it
+flagged 55 % of them, on those of the held-out meshes of ``../shared/train_meshes`` 6 %
+(docs/results.md)."""
 
 
 def low_confidence_note(source: str, completion: Completion, advice: str = "",
@@ -151,6 +152,8 @@ def low_confidence_note(source: str, completion: Completion, advice: str = "",
     if completion.confidence is None or completion.confidence >= below:
         return None
     evidence = f"score {completion.score:.2f}"
+    if completion.probability is not None:
+        evidence = f"probability {completion.probability:.2f}, " + evidence
     if completion.free_space is not None:
         evidence += f", free space {completion.free_space:.2f}"
     return (f"{source}: low confidence {completion.confidence:.2f} ({evidence}) as {completion.category}: "

@@ -5,9 +5,12 @@
 and its ``.safetensors``) in its numpy form
 (:class:`~scarp.model.numpy_runtime.NumpyClassifier`). :class:`AutoCompleter` prepares each cloud once,
 asks the classifier, and completes it with the most probable installed
-category's model; where that probability is below ``threshold`` it also
-runs the second most probable one and keeps the completion that explains the
-observed points better. Category models load on first use.
+category's model. Where that completion could be checked against the camera
+(``free_space``, :mod:`scarp.geometry.free_space`) and the probability is below
+``camera_threshold``, the next most probable categories run too and the
+candidate with the best :func:`evidence` is kept; without the camera's
+evidence, the second runs below ``threshold`` and the one that explains the
+observed points better (``score``) is kept. Category models load on first use.
 """
 
 from __future__ import annotations
@@ -90,6 +93,20 @@ def classifier_config(card: dict):
     return ClassifierConfig.from_dict(card.get("config") or card["model"])
 
 
+AGREEMENT_WEIGHT = 32.0
+"""The weight of the log agreement against the log probability in :func:`evidence`. Chosen with
+``camera_threshold`` 0.9 and three candidates on views of ../shared/train_meshes
+(docs/scripts/candidate_views.py; docs/results.md), as the lowest mean output / scan ratio among
+rules that run extra candidates for at most about a fifth of those views."""
+
+
+def evidence(probability: float, agreement: float, weight: float = AGREEMENT_WEIGHT) -> float:
+    """How well a candidate category is supported: ``log probability + weight × log agreement``
+    (:attr:`~scarp.inference.completer.Completion.agreement`), both clipped at 1e-12; the
+    greater, the better."""
+    return float(np.log(max(probability, 1e-12)) + weight * np.log(max(agreement, 1e-12)))
+
+
 class AutoCompleter:
     """Classify once, complete with the predicted category's model; the API of :class:`Completer`.
 
@@ -97,14 +114,18 @@ class AutoCompleter:
         classifier: a :class:`Classifier`.
         cards: the installed scarp model cards, by category.
         refine, clean: as in :class:`~scarp.inference.completer.Completer`.
-        threshold: below this probability of the best category, the second one runs too. At 0.5
-            it runs for about 1 % of the generated validation views; at 0.9 it ran for 13 %, and its
-            completion won too often where the classifier had been right (category accuracy 0.931
-            against 0.964 at 0.5 and 0.966 for the classifier alone, 900 validation views).
+        threshold: without the camera's evidence, below this probability of the best category the
+            second one runs too and the better ``score`` wins. At 0.5 it runs for about 1 % of the
+            generated validation views (no camera); at 0.9 it ran for 13 %, and the score chose
+            wrong too often where the classifier had been right (category accuracy 0.931 against
+            0.964 at 0.5 and 0.966 for the classifier alone, 900 validation views).
+        camera_threshold, camera_top: where the best category's completion has the camera's
+            evidence (``free_space``), below ``camera_threshold`` the ``camera_top`` most probable
+            categories run and the best :func:`evidence` wins.
     """
 
     def __init__(self, classifier: Classifier, cards: dict[str, dict], *, refine: bool = True, clean: bool = True,
-                 threshold: float = 0.5):
+                 threshold: float = 0.5, camera_threshold: float = 0.9, camera_top: int = 3):
         from scarp.inference.completer import training_view_points
 
         usable = [name for name in classifier.categories if name in cards]
@@ -115,6 +136,7 @@ class AutoCompleter:
             raise ScarpError("--category auto: the installed models differ in their inputs; pick --category")
         (self.input_points, self.view_points), = shapes
         self.classifier, self.cards, self.threshold = classifier, cards, threshold
+        self.camera_threshold, self.camera_top = camera_threshold, camera_top
         self.refine, self.clean = refine, clean
         self.usable = np.array([name in cards for name in classifier.categories])
         self._models: dict = {}
@@ -127,16 +149,24 @@ class AutoCompleter:
             self._models[category] = Completer.from_card(self.cards[category], refine=self.refine, clean=self.clean)
         return self._models[category]
 
-    def candidates(self, probabilities: np.ndarray) -> list[list[tuple[str, float]]]:
-        """For each row of (B, C) probabilities, the installed categories to run, with their
-        probabilities renormalised over the installed ones: the best, and the second below threshold."""
+    def candidates(self, probabilities: np.ndarray, seen: Sequence[bool] | None = None
+                   ) -> list[list[tuple[str, float]]]:
+        """For each row of (B, C) probabilities, the installed categories to run, most probable first,
+        with probabilities renormalised over the installed ones: the best; below ``threshold`` the
+        second too; where ``seen`` (B,) says the camera's evidence applies, below
+        ``camera_threshold`` the ``camera_top`` best."""
         masked = probabilities * self.usable
         masked = masked / masked.sum(axis=1, keepdims=True).clip(1e-300)
+        seen = [False] * len(masked) if seen is None else seen
         chosen = []
-        for row in masked:
+        for row, camera in zip(masked, seen):
             order = [k for k in np.argsort(-row) if self.usable[k]]
-            keep = order[:1] if row[order[0]] >= self.threshold or len(order) < 2 else order[:2]
-            chosen.append([(self.classifier.categories[k], float(row[k])) for k in keep])
+            count = 1
+            if camera and row[order[0]] < self.camera_threshold:
+                count = self.camera_top
+            elif row[order[0]] < self.threshold:
+                count = 2
+            chosen.append([(self.classifier.categories[k], float(row[k])) for k in order[:count]])
         return chosen
 
     def complete(self, points: np.ndarray | Sequence[np.ndarray], *, viewpoint=CAMERA_ORIGIN):
@@ -147,22 +177,36 @@ class AutoCompleter:
             return self._complete(points, viewpoint)
 
     def _complete(self, points, viewpoint):
-        from dataclasses import replace
-
         from scarp.inference.completer import prepare_inputs, viewpoints_of
 
         single = isinstance(points, np.ndarray) and points.ndim == 2
         clouds = [points] if single else list(points)
         prepared = prepare_inputs(clouds, size=self.input_points, view_points=self.view_points, clean=self.clean)
-        choices = self.candidates(self.classifier.probabilities(np.stack([p.local for p in prepared])))
-        best: list = [None] * len(clouds)
+        probabilities = self.classifier.probabilities(np.stack([p.local for p in prepared]))
+        viewpoints = viewpoints_of(viewpoint, len(clouds))
+        first = self._run(prepared, viewpoints, [options[:1] for options in self.candidates(probabilities)])
+        # Whether the camera's evidence applies is a matter of the view alone: the first completion tells.
+        seen = [runs[0].free_space is not None for runs in first]
+        choices = self.candidates(probabilities, seen)
+        rest = self._run(prepared, viewpoints, [options[1:] for options in choices])
+        best = []
+        for camera, runs in zip(seen, (a + b for a, b in zip(first, rest))):
+            if camera:
+                best.append(max(runs, key=lambda c: evidence(c.probability, c.agreement)))
+            else:
+                best.append(max(runs, key=lambda c: c.score))
+        return best[0] if single else best
+
+    def _run(self, prepared, viewpoints, choices) -> list[list]:
+        """For each prepared cloud, its completions by the categories of ``choices`` (one list of
+        ``(category, probability)`` per cloud), each model run once on all the clouds it serves."""
+        from dataclasses import replace
+
+        done: list[list] = [[] for _ in prepared]
         for category in sorted({name for options in choices for name, _ in options}):
             members = [k for k, options in enumerate(choices) if category in dict(options)]
-            viewpoints = viewpoints_of(viewpoint, len(clouds))
             run = self.model(category).complete_prepared([prepared[k] for k in members],
                                                          viewpoints=[viewpoints[k] for k in members])
             for k, completion in zip(members, run):
-                completion = replace(completion, probability=dict(choices[k])[category])
-                if best[k] is None or completion.score > best[k].score:
-                    best[k] = completion
-        return best[0] if single else best
+                done[k].append(replace(completion, probability=dict(choices[k])[category]))
+        return done

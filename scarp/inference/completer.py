@@ -120,12 +120,24 @@ class Completion:
     free_space: float | None = None
 
     @property
-    def confidence(self) -> float | None:
+    def agreement(self) -> float | None:
         """How well the completion agrees with the camera's view, in [0, 1]: the geometric mean of
-        :attr:`score` and :attr:`free_space`; None where no viewpoint applied (the score alone
-        told objects of the nine from others less well). A view of an object of none of the
-        installed categories tends to score low (docs/results.md)."""
+        :attr:`score` and :attr:`free_space`; None where no viewpoint applied."""
         return None if self.free_space is None else float(np.sqrt(self.score * self.free_space))
+
+    @property
+    def confidence(self) -> float | None:
+        """How far the completion can be trusted, in [0, 1]: the geometric mean of :attr:`score`,
+        :attr:`free_space` and, under ``--category auto``, :attr:`probability` (where the category
+        was given, of the first two: :attr:`agreement`); None where no viewpoint applied (the
+        score alone told objects of the nine from others less well). A view of an object of none
+        of the installed categories tends to score low (docs/results.md): with ``auto`` choosing
+        by agreement among its candidates, the agreement alone told them apart less well."""
+        if self.free_space is None:
+            return None
+        if self.probability is None:
+            return self.agreement
+        return float(np.cbrt(self.probability * self.score * self.free_space))
 
     @property
     def with_observed(self) -> np.ndarray:

@@ -1,0 +1,129 @@
+"""Every candidate category of `--category auto` on views made by ../shared/eval/make_views.py, and
+how rules that choose between them would score.
+
+    python docs/scripts/candidate_views.py VIEWS --out CANDIDATES.json [--top 3]
+    python docs/scripts/candidate_views.py --read CANDIDATES.json
+
+The first form completes each view (camera at the origin) with the classifier's ``--top`` most
+probable categories and writes, per view and candidate, the probability, ``score``, ``free_space``,
+``agreement``, ``confidence`` and the output's CD against the truth (x10^3, over the true radius), beside the
+scan's own CD. The second prints, for rules "below a probability of T, run the N most probable
+categories and keep the best evidence (log probability + W log agreement)", the share of views
+named right, the mean of the category ratios (output / scan CD, as docs/scripts/score_views.py
+gives them) and the share of views that run more than one candidate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+THRESHOLDS = (0.5, 0.8, 0.9, 0.95, 1.01)
+WEIGHTS = (0.0, 8.0, 16.0, 32.0, 1e6)
+TOPS = (2, 3)
+
+
+def candidates(views: str, top: int) -> list[dict]:
+    from dataclasses import replace
+
+    from scarp.inference.batch import completers
+    from scarp.inference.completer import prepare_inputs
+    from scarp.io import read_points
+    from scarp.metrics import chamfer_distance
+
+    auto = completers(category="auto", weights=None)[0]
+    classes = list(auto.classifier.categories)
+    rows = []
+    for folder in sorted(p for p in Path(views).iterdir() if p.is_dir()):
+        truths = sorted(folder.glob("*.npz"))
+        clouds = [read_points(t.with_suffix(".ply")).points for t in truths]
+        prepared = prepare_inputs(clouds, size=auto.input_points, view_points=auto.view_points)
+        masked = auto.classifier.probabilities(np.stack([p.local for p in prepared])) * auto.usable
+        masked /= masked.sum(axis=1, keepdims=True)
+        order = np.argsort(-masked, axis=1)[:, :top]
+        runs = {}
+        for k in sorted(set(order.ravel())):
+            members = [j for j in range(len(clouds)) if k in order[j]]
+            done = auto.model(classes[k]).complete_prepared([prepared[j] for j in members],
+                                                            viewpoints=[np.zeros(3)] * len(members))
+            runs.update({(j, k): result for j, result in zip(members, done)})
+        for j, (truth, cloud) in enumerate(zip(truths, clouds)):
+            record = np.load(truth)
+            s, full = float(record["s"]), record["full"] / float(record["s"])
+            options = []
+            for k in order[j]:
+                result = replace(runs[(j, k)], probability=float(masked[j, k]))
+                options.append(dict(category=classes[k], probability=result.probability, score=result.score,
+                                    free_space=result.free_space, agreement=result.agreement,
+                                    confidence=result.confidence,
+                                    cd=chamfer_distance(result.with_observed / s, full) * 1e3))
+            rows.append(dict(view=str(truth.with_suffix(".ply")), category=folder.name,
+                             scan=chamfer_distance(cloud / s, full) * 1e3, candidates=options))
+    return rows
+
+
+def choose(row: dict, threshold: float, weight: float, top: int) -> dict:
+    """The candidate that AutoCompleter's rule with the camera's evidence keeps, at these settings:
+    the most probable, or below ``threshold`` the best :func:`~scarp.inference.classify.evidence`
+    of the ``top`` most probable."""
+    from scarp.inference.classify import evidence
+
+    first = row["candidates"][0]
+    if first["probability"] >= threshold or first["agreement"] is None:
+        return first
+    return max(row["candidates"][:top], key=lambda c: evidence(c["probability"], c["agreement"], weight))
+
+
+def summary(rows: list[dict], threshold: float, weight: float, top: int) -> tuple[float, float, float]:
+    """(share named right, mean over categories of mean output CD / mean scan CD, share of views
+    that run more than one candidate)."""
+    chosen = [choose(row, threshold, weight, top) for row in rows]
+    right = float(np.mean([c["category"] == row["category"] for c, row in zip(chosen, rows)]))
+    ratios = []
+    for name in sorted({row["category"] for row in rows}):
+        members = [(c, row) for c, row in zip(chosen, rows) if row["category"] == name]
+        ratios.append(np.mean([c["cd"] for c, _ in members]) / np.mean([row["scan"] for _, row in members]))
+    extra = float(np.mean([row["candidates"][0]["probability"] < threshold for row in rows]))
+    return right, float(np.mean(ratios)), extra
+
+
+def old_rule(rows: list[dict]) -> tuple[float, float]:
+    """(share named right, mean ratio) of the rule without the camera's evidence, applied to all."""
+    chosen = []
+    for row in rows:
+        first, *rest = row["candidates"]
+        chosen.append(first if first["probability"] >= 0.5 or not rest else max([first, rest[0]], key=lambda c: c["score"]))
+    right = float(np.mean([c["category"] == row["category"] for c, row in zip(chosen, rows)]))
+    ratios = [np.mean([c["cd"] for c, row in zip(chosen, rows) if row["category"] == name])
+              / np.mean([row["scan"] for row in rows if row["category"] == name])
+              for name in sorted({row["category"] for row in rows})]
+    return right, float(np.mean(ratios))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("views", nargs="?")
+    parser.add_argument("--out")
+    parser.add_argument("--read")
+    parser.add_argument("--top", type=int, default=3)
+    args = parser.parse_args()
+    if args.views:
+        Path(args.out).write_text(json.dumps(candidates(args.views, args.top)))
+        return
+    rows = json.loads(Path(args.read).read_text())
+    print("| below | weight | candidates | named right | mean ratio | views with more than one |")
+    print("|---|---|---|---|---|---|")
+    for threshold in THRESHOLDS:
+        for weight in WEIGHTS:
+            for top in TOPS:
+                right, ratio, extra = summary(rows, threshold, weight, top)
+                print(f"| {threshold:g} | {weight:g} | {top} | {right:.3f} | {ratio:.3f} | {extra:.2f} |")
+    print("the old rule (second below 0.5, better score): named right {:.3f}, mean ratio {:.3f}".format(
+        *old_rule(rows)))
+
+
+if __name__ == "__main__":
+    main()
