@@ -20,7 +20,7 @@ from scarp_cli.app import (
     say,
 )
 
-CategoryOpt = Annotated[str, typer.Option("--category", help="A category with installed weights, or auto: the installed classifier picks the category (the two likeliest run when it is unsure, and the completion that explains the points better wins); without a classifier every installed model runs.")]
+CategoryOpt = Annotated[str, typer.Option("--category", help="A category with installed weights, or auto: the installed classifier picks the category (when it is unsure, the likeliest few run and the completion that agrees best with the camera, or without a viewpoint explains the points better, wins); without a classifier every installed model runs.")]
 WeightsOpt = Annotated[Optional[str], typer.Option("--weights", help="Your own model: a weights card (.json), its .safetensors, or a `scarp train` run folder.")]
 GlobOpt = Annotated[str, typer.Option("--glob", help="Files to take from folder inputs (searched recursively).")]
 RefineOpt = Annotated[bool, typer.Option("--refine/--no-refine", help="Move the completion rigidly onto the observed points (ICP) and correct the pose with it.")]

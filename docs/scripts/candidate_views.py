@@ -6,8 +6,8 @@ how rules that choose between them would score.
 
 The first form completes each view (camera at the origin) with the classifier's ``--top`` most
 probable categories and writes, per view and candidate, the probability, ``score``, ``free_space``,
-``agreement``, ``confidence`` and the output's CD against the truth (x10^3, over the true radius), beside the
-scan's own CD. The second prints, for rules "below a probability of T, run the N most probable
+``agreement``, ``confidence`` and the output's CD against the truth (x10^3, over the true radius),
+beside the scan's own CD. The second prints, for rules "below a probability of T, run the N most probable
 categories and keep the best evidence (log probability + W log agreement)", the share of views
 named right, the mean of the category ratios (output / scan CD, as docs/scripts/score_views.py
 gives them) and the share of views that run more than one candidate.
@@ -68,7 +68,7 @@ def candidates(views: str, top: int) -> list[dict]:
 def choose(row: dict, threshold: float, weight: float, top: int) -> dict:
     """The candidate that AutoCompleter's rule with the camera's evidence keeps, at these settings:
     the most probable, or below ``threshold`` the best :func:`~scarp.inference.classify.evidence`
-    of the ``top`` most probable."""
+    of the ``top`` most probable (a view without the camera's evidence keeps the most probable)."""
     from scarp.inference.classify import evidence
 
     first = row["candidates"][0]
