@@ -23,10 +23,10 @@ def median_calls(calls, repeat: int) -> list[float]:
     after a round to warm up), so that a machine whose speed drifts slows them alike and their
     ratios hold."""
     times = [[] for _ in calls]
-    for round in range(repeat + 1):
+    for lap in range(repeat + 1):
         for call, kept in zip(calls, times):
             start = time.perf_counter()
             call()
-            if round:
+            if lap:
                 kept.append(time.perf_counter() - start)
     return [statistics.median(kept) for kept in times]
