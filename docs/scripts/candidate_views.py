@@ -27,79 +27,67 @@ TOPS = (2, 3)
 
 
 def candidates(views: str, top: int) -> list[dict]:
-    from dataclasses import replace
-
     from scarp.inference.batch import completers
     from scarp.inference.completer import prepare_inputs
     from scarp.io import read_points
     from scarp.metrics import chamfer_distance
 
     auto = completers(category="auto", weights=None)[0]
-    classes = list(auto.classifier.categories)
+    # Every view as one camera's and never sure enough: the `top` most probable, as the rule runs them.
+    auto.camera_threshold, auto.camera_top = np.inf, top
     rows = []
     for folder in sorted(p for p in Path(views).iterdir() if p.is_dir()):
         truths = sorted(folder.glob("*.npz"))
         clouds = [read_points(t.with_suffix(".ply")).points for t in truths]
         prepared = prepare_inputs(clouds, size=auto.input_points, view_points=auto.view_points)
-        masked = auto.classifier.probabilities(np.stack([p.local for p in prepared])) * auto.usable
-        masked /= masked.sum(axis=1, keepdims=True)
-        order = np.argsort(-masked, axis=1)[:, :top]
-        runs = {}
-        for k in sorted(set(order.ravel())):
-            members = [j for j in range(len(clouds)) if k in order[j]]
-            done = auto.model(classes[k]).complete_prepared([prepared[j] for j in members],
-                                                            viewpoints=[np.zeros(3)] * len(members))
-            runs.update({(j, k): result for j, result in zip(members, done)})
-        for j, (truth, cloud) in enumerate(zip(truths, clouds)):
+        choices = auto.candidates(auto.classifier.probabilities(np.stack([p.local for p in prepared])),
+                                  [True] * len(clouds))
+        runs = auto._run(prepared, [np.zeros(3)] * len(clouds), choices)
+        for truth, cloud, options, done in zip(truths, clouds, choices, runs):
             record = np.load(truth)
             s, full = float(record["s"]), record["full"] / float(record["s"])
-            options = []
-            for k in order[j]:
-                result = replace(runs[(j, k)], probability=float(masked[j, k]))
-                options.append(dict(category=classes[k], probability=result.probability, score=result.score,
-                                    free_space=result.free_space, agreement=result.agreement,
-                                    confidence=result.confidence,
-                                    cd=chamfer_distance(result.with_observed / s, full) * 1e3))
+            # _run returns each view's completions by category name; keep the options' order.
+            by_name = {c.category: c for c in done}
             rows.append(dict(view=str(truth.with_suffix(".ply")), category=folder.name,
-                             scan=chamfer_distance(cloud / s, full) * 1e3, candidates=options))
+                             scan=chamfer_distance(cloud / s, full) * 1e3, candidates=[
+                                 dict(category=name, probability=c.probability, score=c.score,
+                                      free_space=c.free_space, agreement=c.agreement, confidence=c.confidence,
+                                      cd=chamfer_distance(c.with_observed / s, full) * 1e3)
+                                 for name, c in ((name, by_name[name]) for name, _ in options)]))
     return rows
 
 
-def choose(row: dict, threshold: float, weight: float, top: int) -> dict:
-    """The candidate that AutoCompleter's rule with the camera's evidence keeps, at these settings:
-    the most probable, or below ``threshold`` the best :func:`~scarp.inference.classify.evidence`
-    of the ``top`` most probable (a view without the camera's evidence keeps the most probable)."""
+def with_evidence(threshold: float, weight: float, top: int):
+    """AutoCompleter's rule with the camera's evidence, at these settings, as a function of a row:
+    the most probable, or below ``threshold`` the best
+    :func:`~scarp.inference.classify.evidence` of the ``top`` most probable (a view without the
+    camera's evidence keeps the most probable)."""
     from scarp.inference.classify import evidence
 
-    first = row["candidates"][0]
-    if first["probability"] >= threshold or first["agreement"] is None:
-        return first
-    return max(row["candidates"][:top], key=lambda c: evidence(c["probability"], c["agreement"], weight))
+    def choose(row: dict) -> dict:
+        first = row["candidates"][0]
+        if first["probability"] >= threshold or first["agreement"] is None:
+            return first
+        return max(row["candidates"][:top], key=lambda c: evidence(c["probability"], c["agreement"], weight))
+
+    return choose
 
 
-def summary(rows: list[dict], threshold: float, weight: float, top: int) -> tuple[float, float, float]:
-    """(share named right, mean over categories of mean output CD / mean scan CD, share of views
-    that run more than one candidate)."""
-    chosen = [choose(row, threshold, weight, top) for row in rows]
+def without_evidence(row: dict) -> dict:
+    """The rule without the camera's evidence: the runner-up below 0.5, the better score wins."""
+    first, *rest = row["candidates"]
+    return first if first["probability"] >= 0.5 or not rest else max([first, rest[0]], key=lambda c: c["score"])
+
+
+def summary(rows: list[dict], choose) -> tuple[float, float]:
+    """(share named right, mean over categories of mean output CD / mean scan CD) where each row
+    keeps ``choose(row)``."""
+    chosen = [choose(row) for row in rows]
     right = float(np.mean([c["category"] == row["category"] for c, row in zip(chosen, rows)]))
     ratios = []
     for name in sorted({row["category"] for row in rows}):
         members = [(c, row) for c, row in zip(chosen, rows) if row["category"] == name]
         ratios.append(np.mean([c["cd"] for c, _ in members]) / np.mean([row["scan"] for _, row in members]))
-    extra = float(np.mean([row["candidates"][0]["probability"] < threshold for row in rows]))
-    return right, float(np.mean(ratios)), extra
-
-
-def old_rule(rows: list[dict]) -> tuple[float, float]:
-    """(share named right, mean ratio) of the rule without the camera's evidence, applied to all."""
-    chosen = []
-    for row in rows:
-        first, *rest = row["candidates"]
-        chosen.append(first if first["probability"] >= 0.5 or not rest else max([first, rest[0]], key=lambda c: c["score"]))
-    right = float(np.mean([c["category"] == row["category"] for c, row in zip(chosen, rows)]))
-    ratios = [np.mean([c["cd"] for c, row in zip(chosen, rows) if row["category"] == name])
-              / np.mean([row["scan"] for row in rows if row["category"] == name])
-              for name in sorted({row["category"] for row in rows})]
     return right, float(np.mean(ratios))
 
 
@@ -117,13 +105,13 @@ def main() -> None:
     print("| below | weight | candidates | named right | mean ratio | views with more than one |")
     print("|---|---|---|---|---|---|")
     for threshold in THRESHOLDS:
+        extra = float(np.mean([row["candidates"][0]["probability"] < threshold for row in rows]))
         for weight in WEIGHTS:
             for top in TOPS:
-                right, ratio, extra = summary(rows, threshold, weight, top)
+                right, ratio = summary(rows, with_evidence(threshold, weight, top))
                 print(f"| {threshold:g} | {weight:g} | {top} | {right:.3f} | {ratio:.3f} | {extra:.2f} |")
-    print("the old rule (second below 0.5, better score): named right {:.3f}, mean ratio {:.3f}".format(
-        *old_rule(rows)))
-
+    print("without the camera's evidence (second below 0.5, better score): named right {:.3f}, "
+          "mean ratio {:.3f}".format(*summary(rows, without_evidence)))
 
 if __name__ == "__main__":
     main()

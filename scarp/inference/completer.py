@@ -129,10 +129,9 @@ class Completion:
     def confidence(self) -> float | None:
         """How far the completion can be trusted, in [0, 1]: the geometric mean of :attr:`score`,
         :attr:`free_space` and, under ``--category auto``, :attr:`probability` (where the category
-        was given, of the first two: :attr:`agreement`); None where no viewpoint applied (the
-        score alone told objects of the nine from others less well). A view of an object of none
-        of the installed categories tends to score low (docs/results.md): with ``auto`` choosing
-        by agreement among its candidates, the agreement alone told them apart less well."""
+        was given, of the first two: :attr:`agreement`); None where no viewpoint applied. A view of
+        an object of none of the installed categories tends to score low; the probability is in it
+        because ``auto`` picks its candidate by agreement (docs/results.md)."""
         if self.free_space is None:
             return None
         if self.probability is None:
