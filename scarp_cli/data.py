@@ -23,6 +23,7 @@ DropoutOpt = Annotated[float, typer.Option("--dropout", help="Fraction of pixels
 FlyingOpt = Annotated[float, typer.Option("--flying", help="Fraction of depth-edge pixels that become flying pixels.")]
 StrayOpt = Annotated[float, typer.Option("--stray", help="Largest fraction of stray points in a view (each view draws its own).")]
 StretchOpt = Annotated[float, typer.Option("--stretch", help="Shape augmentation for training data: each view sees the shape scaled along each canonical axis by a log-uniform factor in [1/S, S] (1: as it is).")]
+DeformOpt = Annotated[float, typer.Option("--deform", help="Shape augmentation for training data: each view sees the shape bent by a smooth free-form deformation whose control points move by this standard deviation (radius 1; 0: as it is; symmetries about z are kept).")]
 
 
 def _workers(workers: int) -> int:
@@ -60,6 +61,8 @@ def data_synth_command(
     flying: FlyingOpt = 0.2,
     stray: StrayOpt = 0.03,
     stretch: StretchOpt = 1.0,
+    deform: DeformOpt = 0.0,
+    families: Annotated[str, typer.Option("--families", help="base: the category's generator; wide: half the shapes from extra families (flat bottles, ramekins, tins, armchairs, office chairs, sailing ships, jets, vans...; docs/data.md).")] = "base",
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a non-empty --out.")] = False,
     ray: Annotated[Optional[str], typer.Option("--ray", help="Generate the shards as Ray tasks: local, auto or ray://host:port (every node must see --out). Needs pip install 'scarp[ray]'.")] = None,
 ) -> None:
@@ -74,7 +77,7 @@ def data_synth_command(
     view = _view_config(n_partial=n_partial, n_full=n_full, pose=pose, method=method, resolution=resolution,
                         noise=noise, dropout=dropout, flying=flying, stray=stray)
     recipe = Recipe(category=category, n=n, seed=seed, views_per_shape=views_per_shape, view=view,
-                    stretch=stretch).check()
+                    stretch=stretch, deform=deform, families=families).check()
     with counting_progress(f"synth {category}") as progress:
         task = progress.add_task("synth", total=n)
         meta = synthesize(recipe=recipe, out=out, workers=_workers(workers), overwrite=overwrite, ray=ray,
@@ -105,6 +108,7 @@ def data_from_meshes_command(
     flying: FlyingOpt = 0.0,
     stray: StrayOpt = 0.0,
     stretch: StretchOpt = 1.0,
+    deform: DeformOpt = 0.0,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a non-empty --out.")] = False,
 ) -> None:
     """Normalise a folder of meshes to the canonical convention and record partial views of each.
@@ -120,7 +124,7 @@ def data_from_meshes_command(
     with counting_progress(f"meshes {category}") as progress:
         task = progress.add_task("meshes", total=None)
         meta = from_meshes(folder=folder, category_name=category, out=out, up=up, y_up=y_up or (), turn=turn or (),
-                           views=views, seed=seed, split=split, view=view, stretch=stretch,
+                           views=views, seed=seed, split=split, view=view, stretch=stretch, deform=deform,
                            workers=_workers(workers), overwrite=overwrite, progress=lambda k: progress.advance(task, k))
     say(f"wrote {out}: {len(meta['recipe']['files'])} meshes, " +
          ", ".join(f"{k} {v}" for k, v in meta["counts"].items()))

@@ -5,19 +5,22 @@
 # Generated data: `scarp data synth --category <c> --n 2000 --seed 0` (its test shapes are among the
 # n=6000/20000 datasets' test shapes: a shape's split follows from its seed alone); EXTRA names
 # folders of more datasets, one per category each (e.g. EXTRA=data/stretch, made with
-# `scarp data synth --category <c> --n 2000 --seed 5 --stretch 1.5 --out data/stretch/<c>`).
+# `scarp data synth --category <c> --n 2000 --seed 5 --stretch 1.5 --out data/stretch/<c>`). BASE names the
+# folder of the generated data (default: data, i.e. data/<c>); LR, EPOCHS and MINUTES (the wall-clock
+# budget) set the fine-tune.
 set -euo pipefail
 run=${RUN:-runs/classifier_meshes}
+base=${BASE:-data}
 data=()
 for c in bowl bottle can mug basket plane car chair watercraft; do
-  data+=(--data data/$c)
+  data+=(--data "$base/$c")
   for extra in ${EXTRA:-}; do data+=(--data "$extra/$c"); done
 done
 for split in train val; do
   for folder in ${MESHES:-data/meshes}/$split/*; do data+=(--data "$folder"); done
 done
 scarp train-classifier "${data[@]}" --out "$run" --init weights/classifier.json --lr "${LR:-3e-4}" \
-  --epochs "${EPOCHS:-10}" --per-category 0 --max-minutes 30
+  --epochs "${EPOCHS:-10}" --per-category 0 --max-minutes "${MINUTES:-30}"
 test=()
-for c in bowl bottle can mug basket plane car chair watercraft; do test+=(--data data/$c); done
+for c in bowl bottle can mug basket plane car chair watercraft; do test+=(--data "$base/$c"); done
 scarp eval-classifier --model "$run" "${test[@]}" --json > "$run/test.json"

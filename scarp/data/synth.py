@@ -21,7 +21,8 @@ import numpy as np
 
 from scarp._version import __version__
 from scarp.data.records import SPLITS, write_shard
-from scarp.data.shapes import area_centroid, category, make_shape
+from scarp.data.deform import deform_coefficients, deform_mesh
+from scarp.data.shapes import FAMILIES, area_centroid, category, make_shape
 from scarp.data.views import ViewConfig, Viewer
 from scarp.errors import ScarpError
 from scarp.geometry.transforms import apply_pose
@@ -43,6 +44,9 @@ class Recipe:
         view: how each view is drawn.
         stretch: shape augmentation; > 1 scales each view's shape along its
             canonical axes (:func:`stretch_factors`), 1 keeps the shapes as drawn.
+        deform: shape augmentation; > 0 bends each view's shape by a smooth
+            free-form deformation of that standard deviation (:mod:`scarp.data.deform`).
+        families: ``base`` or ``wide`` (:func:`scarp.data.shapes.make_shape`).
     """
 
     category: str
@@ -52,6 +56,8 @@ class Recipe:
     shard_size: int = 256
     view: ViewConfig = field(default_factory=ViewConfig)
     stretch: float = 1.0
+    deform: float = 0.0
+    families: str = "base"
 
     def check(self) -> "Recipe":
         category(self.category)
@@ -61,7 +67,9 @@ class Recipe:
             raise ScarpError("views per shape and shard size must be positive")
         if self.seed < 0:
             raise ScarpError(f"--seed must be non-negative, not {self.seed}")
-        _check_stretch(self.stretch)
+        _check_augment(self.stretch, self.deform)
+        if self.families not in FAMILIES:
+            raise ScarpError(f"--families must be one of {', '.join(FAMILIES)}, not {self.families!r}")
         self.view.check()
         return self
 
@@ -123,9 +131,11 @@ def _synth_shard(task: tuple) -> int:
         by_shape.setdefault(i, []).append(v)
     for i, views in by_shape.items():
         seed_i = shape_seed(recipe.seed, i)
-        shape = make_shape(recipe.category, seed_i)
-        for vertices, which, params in _stretched(shape.vertices, shape.faces, views, shape.params,
-                                                  stretch=recipe.stretch, seed=recipe.seed, index=i):
+        shape = make_shape(recipe.category, seed_i, families=recipe.families)
+        for vertices, which, params in _augmented(shape.vertices, shape.faces, views, shape.params,
+                                                  stretch=recipe.stretch, deform=recipe.deform,
+                                                  symmetry=category(recipe.category).symmetry, seed=recipe.seed,
+                                                  index=i):
             samples += _samples(vertices, shape.faces, which, seed=recipe.seed, index=i, config=recipe.view,
                                 name=recipe.category, params=json.dumps(params, sort_keys=True), seed_of_shape=seed_i)
     write_shard(Path(folder) / split / f"shard-{number:05d}.npz", _stack(samples))
@@ -211,7 +221,9 @@ def synthesize(*, recipe: Recipe, out: str | os.PathLike, workers: int = 1, over
                 recipe=dict(category=recipe.category, n=recipe.n, seed=recipe.seed,
                             views_per_shape=recipe.views_per_shape, shard_size=recipe.shard_size,
                             split_fractions=SPLIT_FRACTIONS, view=recipe.view.to_dict(),
-                            **({"stretch": recipe.stretch} if recipe.stretch != 1.0 else {})))
+                            **({"stretch": recipe.stretch} if recipe.stretch != 1.0 else {}),
+                            **({"deform": recipe.deform} if recipe.deform else {}),
+                            **({"families": recipe.families} if recipe.families != "base" else {})))
     _write_meta(folder, meta)
     return meta
 
@@ -286,26 +298,43 @@ def stretch_factors(stretch: float, *, seed: int, index: int, view: int) -> list
     return [round(float(f), 4) for f in np.exp(rng.uniform(-np.log(stretch), np.log(stretch), 3))]
 
 
-def _stretched(vertices: np.ndarray, faces: np.ndarray, views: Sequence[int], params: dict, *, stretch: float,
-               seed: int, index: int) -> list[tuple[np.ndarray, Sequence[int], dict]]:
-    """(vertices (V, 3), view indices, params) groups: unstretched, every view sees the one mesh (one
-    ray-casting scene); stretched, each view its own mesh, its factors in its params."""
-    if stretch == 1.0:
+def _augmented(vertices: np.ndarray, faces: np.ndarray, views: Sequence[int], params: dict, *, stretch: float,
+               deform: float, symmetry: str, seed: int, index: int) -> list[tuple[np.ndarray, Sequence[int], dict]]:
+    """(vertices (V, 3), view indices, params) groups: unaugmented, every view sees the one mesh (one
+    ray-casting scene); stretched or deformed, each view its own mesh, its factors in its params."""
+    if stretch == 1.0 and not deform:
         return [(vertices, views, params)]
     groups = []
     for v in views:
-        factors = stretch_factors(stretch, seed=seed, index=index, view=v)
-        groups.append((stretch_mesh(vertices, faces, factors), [v], {**params, "stretch": factors}))
+        shaped, extra = vertices, {}
+        if stretch != 1.0:
+            extra["stretch"] = stretch_factors(stretch, seed=seed, index=index, view=v)
+            shaped = stretch_mesh(shaped, faces, extra["stretch"])
+        if deform:
+            extra["deform"] = deform_coefficients(deform, symmetry, seed=seed, index=index, view=v)
+            shaped = deform_mesh(shaped, faces, extra["deform"])
+        groups.append((shaped, [v], {**params, **extra}))
     return groups
 
 
-def _check_stretch(stretch: float) -> None:
+def _reshaped(vertices: np.ndarray, faces: np.ndarray, info: dict) -> np.ndarray:
+    """(V, 3) vertices with a record's stretch and deformation (its ``params``) applied again."""
+    if "stretch" in info:
+        vertices = stretch_mesh(vertices, faces, info["stretch"])
+    if "deform" in info:
+        vertices = deform_mesh(vertices, faces, info["deform"])
+    return vertices
+
+
+def _check_augment(stretch: float, deform: float) -> None:
     if not stretch >= 1.0:
         raise ScarpError(f"--stretch must be at least 1 (1: the shapes as they are), not {stretch}")
+    if not 0.0 <= deform <= 0.5:
+        raise ScarpError(f"--deform must be between 0 (the shapes as they are) and 0.5, not {deform}")
 
 
 def _mesh_shard(task: tuple) -> int:
-    files, root, name, ups, turns, views, seed, config, split, number, folder, first, stretch = task
+    files, root, name, ups, turns, views, seed, config, split, number, folder, first, stretch, deform = task
     from scarp.io import read_mesh
 
     samples = []
@@ -316,7 +345,8 @@ def _mesh_shard(task: tuple) -> int:
         if turn:
             vertices = turn_mesh(vertices, turn)
             source["turn"] = turn
-        for shaped, which, params in _stretched(vertices, faces, range(views), source, stretch=stretch, seed=seed,
+        for shaped, which, params in _augmented(vertices, faces, range(views), source, stretch=stretch,
+                                                deform=deform, symmetry=category(name).symmetry, seed=seed,
                                                 index=first + offset):
             samples += _samples(shaped, faces, which, seed=seed, index=first + offset, config=config, name=name,
                                 params=json.dumps(params), seed_of_shape=first + offset)
@@ -334,10 +364,8 @@ def record_mesh(meta: dict, shape_seed: int, params: str) -> tuple[np.ndarray, n
     """
     info = json.loads(params)
     if meta.get("source") != "meshes":
-        shape = make_shape(meta["category"], int(shape_seed))
-        if "stretch" in info:
-            return stretch_mesh(shape.vertices, shape.faces, info["stretch"]), shape.faces
-        return shape.vertices, shape.faces
+        shape = make_shape(meta["category"], int(shape_seed), families=meta["recipe"].get("families", "base"))
+        return _reshaped(shape.vertices, shape.faces, info), shape.faces
     from scarp.io import read_mesh
 
     path = Path(meta["recipe"]["folder"]) / info["source"]
@@ -348,14 +376,13 @@ def record_mesh(meta: dict, shape_seed: int, params: str) -> tuple[np.ndarray, n
     vertices = normalise_mesh(vertices, faces, up=info["up"])
     if "turn" in info:
         vertices = turn_mesh(vertices, info["turn"])
-    if "stretch" in info:
-        vertices = stretch_mesh(vertices, faces, info["stretch"])
-    return vertices, faces
+    return _reshaped(vertices, faces, info), faces
 
 
 def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.PathLike, up: str = "z",
                 y_up: Sequence[str] = (), turn: Sequence[str] = (), views: int = 4, seed: int = 0, split: str = "test",
-                view: ViewConfig | None = None, stretch: float = 1.0, workers: int = 1, overwrite: bool = False,
+                view: ViewConfig | None = None, stretch: float = 1.0, deform: float = 0.0, workers: int = 1,
+                overwrite: bool = False,
                 progress: Callable[[int], None] | None = None) -> dict:
     """Build records from every mesh under a folder (OBJ, STL, OFF, GLB, PLY with faces).
 
@@ -368,6 +395,7 @@ def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.
     ``stretch`` > 1 augments the shapes of training data: each view sees the
     mesh scaled along its canonical axes (:func:`stretch_factors`, recorded in
     the record's ``params``); the full points are of the stretched shape.
+    ``deform`` > 0 bends it likewise (:mod:`scarp.data.deform`).
     The recipe in ``meta.json`` keeps each file's sha256 and ``list_sha256``,
     that of the list ``sha256sum`` prints for the files in the folder.
     """
@@ -377,7 +405,7 @@ def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.
         raise ScarpError(f"--views must be at least 1, not {views}")
     if split not in SPLITS:
         raise ScarpError(f"--split must be one of {', '.join(SPLITS)}, not {split!r}")
-    _check_stretch(stretch)
+    _check_augment(stretch, deform)
     root = Path(folder)
     if not root.is_dir():
         raise ScarpError(f"{folder}: is not a folder of meshes")
@@ -390,7 +418,7 @@ def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.
     target = _prepare(out, overwrite)
     per_shard = max(1, 256 // views)
     tasks = [(files[k:k + per_shard], root, category_name, ups[k:k + per_shard], turns[k:k + per_shard], views,
-              seed, view, split, k // per_shard, str(target), k, float(stretch))
+              seed, view, split, k // per_shard, str(target), k, float(stretch), float(deform))
              for k in range(0, len(files), per_shard)]
     _run(tasks, _mesh_shard, workers, progress)
     names = [p.relative_to(root).as_posix() for p in files]
@@ -400,7 +428,8 @@ def from_meshes(*, folder: str | os.PathLike, category_name: str, out: str | os.
                 kind=info.kind, symmetry=info.symmetry,
                 counts={s: (len(files) * views if s == split else 0) for s in SPLITS},
                 recipe=dict(folder=str(folder), files=names, up=up, y_up=list(y_up), turn=list(turn), views=views,
-                            seed=seed, stretch=float(stretch), view=view.to_dict(), sha256=digests,
+                            seed=seed, stretch=float(stretch), deform=float(deform), view=view.to_dict(),
+                            sha256=digests,
                             list_sha256=hashlib.sha256(listing.encode()).hexdigest()))
     _write_meta(target, meta)
     return meta

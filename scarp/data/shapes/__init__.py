@@ -3,8 +3,10 @@
 ``make_shape(category, seed)`` draws a mesh from the category's parameter
 space and normalises it to the canonical frame of the conventions: origin at
 the area-weighted centroid of the surface, unit max radius, +z up, +x front.
-The same seed always gives the same mesh. ``docs/data.md`` describes each
-parameter space.
+The same seed always gives the same mesh. ``families="wide"`` draws half of
+the shapes from the families of :mod:`scarp.data.shapes.wide` instead (the
+other half are the base shapes of the same seeds). ``docs/data.md``
+describes each parameter space.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from typing import Callable
 
 import numpy as np
 
-from scarp.data.shapes import offtable, tabletop
+from scarp.data.shapes import offtable, tabletop, wide
 from scarp.errors import ScarpError
 
 
@@ -77,17 +79,34 @@ def category(name: str) -> Category:
     return CATEGORIES[name]
 
 
-def make_shape(name: str, seed: int) -> Shape:
+FAMILIES = ("base", "wide")
+WIDE_SHARE = 0.5
+
+
+def make_shape(name: str, seed: int, *, families: str = "base") -> Shape:
     """Draw one shape of a category, normalised to the canonical frame.
 
     Args:
         name: category key (see :data:`CATEGORIES`).
         seed: shape seed; equal seeds give equal meshes.
+        families: ``base`` (the category's generator) or ``wide`` (a share
+            :data:`WIDE_SHARE` of the seeds from its extra families; which ones
+            is drawn from a stream of its own, so the others stay base shapes).
     """
     import trimesh
 
+    if families not in FAMILIES:
+        raise ScarpError(f"--families must be one of {', '.join(FAMILIES)}, not {families!r}")
+    generate = category(name).generate
+    extra = wide.FAMILIES.get(name, ())
+    if families == "wide" and extra:
+        pick = np.random.default_rng([seed, _code(name), 1])
+        if pick.random() < WIDE_SHARE:
+            generate = extra[int(pick.integers(len(extra)))]
     rng = np.random.default_rng([seed, _code(name)])
-    parts, params, front = category(name).generate(rng)
+    parts, params, front = generate(rng)
+    if generate is not category(name).generate:
+        params = {"family": generate.__name__, **params}
     mesh = trimesh.util.concatenate(parts)
     vertices, faces = np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
     centroid = area_centroid(vertices, faces)

@@ -67,7 +67,8 @@ def loft(rings: np.ndarray):
 def superellipse(m: int, half_width: float, half_height: float, exponent: float) -> np.ndarray:
     """(m, 2) points of the closed curve ``|y/a|^e + |z/b|^e = 1``; e = 2 is an ellipse, large e a box."""
     angle = np.linspace(0, 2 * np.pi, m, endpoint=False)
-    c, s = np.cos(angle), np.sin(angle)
+    # Exact zeros on the axes: a large exponent would blow cos(pi / 2) ~ 1e-16 up to a visible asymmetry.
+    c, s = (np.where(np.abs(f) < 1e-12, 0.0, f) for f in (np.cos(angle), np.sin(angle)))
     power = 2.0 / exponent
     return np.stack([half_width * np.sign(c) * np.abs(c) ** power, half_height * np.sign(s) * np.abs(s) ** power], 1)
 

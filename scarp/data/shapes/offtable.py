@@ -12,8 +12,8 @@ import numpy as np
 from scarp.data.shapes.build import box, loft, rod, rotation_y, superellipse, tube, wheel
 
 
-def _wing(rng_span: float, root_chord: float, taper: float, sweep: float, dihedral: float, thickness: float,
-          origin: np.ndarray, *, vertical: bool = False, half: bool = False, stations: int = 9):
+def wing(rng_span: float, root_chord: float, taper: float, sweep: float, dihedral: float, thickness: float,
+         origin: np.ndarray, *, vertical: bool = False, half: bool = False, stations: int = 9):
     """A wing lofted from tip to tip (or root to tip when ``half``), in the x-y plane unless ``vertical``."""
     span = np.linspace(0 if half else -1, 1, stations)
     section = superellipse(14, 0.5, 0.5 * thickness, 2.0)
@@ -31,21 +31,25 @@ def _wing(rng_span: float, root_chord: float, taper: float, sweep: float, dihedr
     return loft(np.array(rings))
 
 
-def plane(rng: np.random.Generator):
-    radius = rng.uniform(0.035, 0.09)
-    nose, tail = rng.uniform(0.06, 0.2), rng.uniform(0.18, 0.35)
-    upsweep = rng.uniform(0.0, 1.0) * radius
-    squash = rng.uniform(0.9, 1.25)
-    x = np.linspace(-0.5, 0.5, 26)
+def fuselage(radius: float, nose: float, tail: float, upsweep: float, squash: float):
+    """A fuselage of unit length along x: ``nose`` and ``tail`` are the lengths that taper, ``upsweep`` lifts the tail."""
     rings = []
-    for xi in x:
+    for xi in np.linspace(-0.5, 0.5, 26):
         u = (xi + 0.5)
         scale = min(1.0, (u / tail) ** 0.6 if u < tail else 1.0, ((0.5 - xi) / nose) ** 0.5 if xi > 0.5 - nose else 1)
         scale = max(scale, 0.08)
         lift = upsweep * max(0.0, 1 - u / tail)
         ring = superellipse(16, radius * scale, radius * scale * squash, 2.2)
         rings.append(np.stack([np.full(16, xi), ring[:, 0], ring[:, 1] + lift], 1))
-    parts = [loft(np.array(rings))]
+    return loft(np.array(rings))
+
+
+def plane(rng: np.random.Generator):
+    radius = rng.uniform(0.035, 0.09)
+    nose, tail = rng.uniform(0.06, 0.2), rng.uniform(0.18, 0.35)
+    upsweep = rng.uniform(0.0, 1.0) * radius
+    squash = rng.uniform(0.9, 1.25)
+    parts = [fuselage(radius, nose, tail, upsweep, squash)]
     span = rng.uniform(0.6, 1.3)
     chord = rng.uniform(0.1, 0.24)
     taper = rng.uniform(0.25, 0.7)
@@ -53,16 +57,16 @@ def plane(rng: np.random.Generator):
     dihedral = np.radians(rng.uniform(-4, 8))
     wing_x = rng.uniform(-0.1, 0.12)
     wing_z = rng.choice([-0.6, 0.0, 0.7]) * radius
-    parts.append(_wing(span, chord, taper, sweep, dihedral, 0.12, np.array([wing_x, 0.0, wing_z])))
+    parts.append(wing(span, chord, taper, sweep, dihedral, 0.12, np.array([wing_x, 0.0, wing_z])))
     t_tail = rng.random() < 0.3
     fin_height = rng.uniform(0.08, 0.2)
     fin_chord = rng.uniform(0.08, 0.18)
     tail_x = -0.5 + fin_chord * 0.6
-    parts.append(_wing(fin_height, fin_chord, rng.uniform(0.4, 0.8), np.radians(rng.uniform(20, 45)), 0.0, 0.1,
-                       np.array([tail_x, 0.0, upsweep + radius * 0.5]), vertical=True, half=True, stations=5))
+    parts.append(wing(fin_height, fin_chord, rng.uniform(0.4, 0.8), np.radians(rng.uniform(20, 45)), 0.0, 0.1,
+                      np.array([tail_x, 0.0, upsweep + radius * 0.5]), vertical=True, half=True, stations=5))
     tail_z = upsweep + radius * 0.5 + (fin_height if t_tail else 0.0)
-    parts.append(_wing(span * rng.uniform(0.25, 0.45), fin_chord * 0.9, 0.6, sweep * 0.8, dihedral * 0.5, 0.1,
-                       np.array([tail_x - fin_chord * (0.3 if t_tail else 0.0), 0.0, tail_z]), stations=5))
+    parts.append(wing(span * rng.uniform(0.25, 0.45), fin_chord * 0.9, 0.6, sweep * 0.8, dihedral * 0.5, 0.1,
+                      np.array([tail_x - fin_chord * (0.3 if t_tail else 0.0), 0.0, tail_z]), stations=5))
     engines = int(rng.choice([0, 2, 2, 4]))
     nacelle = rng.uniform(0.02, 0.045)
     for k in range(engines):
@@ -178,19 +182,12 @@ def chair(rng: np.random.Generator):
     return parts, params, np.array([depth / 2, 0.0, seat_height])
 
 
-def watercraft(rng: np.random.Generator):
-    beam = rng.uniform(0.16, 0.4)
-    depth = rng.uniform(0.06, 0.16)
-    transom = rng.uniform(0.5, 0.95)
-    bow_shape = rng.uniform(0.4, 1.2)
-    deadrise = rng.uniform(1.2, 3.5)
-    sheer = rng.uniform(0.0, 0.08)
-    style = str(rng.choice(["motorboat", "sailboat", "ship", "rowboat"]))
-    freeboard = depth * (rng.uniform(0.8, 1.6) if style == "ship" else rng.uniform(0.3, 0.7))
-    x = np.linspace(-0.5, 0.5, 26)
+def hull(beam: float, depth: float, transom: float, bow_shape: float, deadrise: float, sheer: float,
+         freeboard: float):
+    """A closed hull of unit length along x, bow at +x, keel ``depth`` below and deck ``freeboard`` above z = 0."""
     rings = []
     angle = np.linspace(0, np.pi, 15)
-    for xi in x:
+    for xi in np.linspace(-0.5, 0.5, 26):
         u = xi + 0.5
         half = beam / 2 * max(0.02, min(1.0, transom + (1 - transom) * u / 0.3, ((0.5 - xi) / 0.45) ** bow_shape))
         keel = depth * max(0.1, min(1.0, ((0.5 - xi) / 0.3) ** 0.5))
@@ -201,7 +198,19 @@ def watercraft(rng: np.random.Generator):
         top = np.stack([np.full(5, xi), np.linspace(-half, half, 7)[1:-1], np.full(5, deck)], 1)
         ring[0, 2] = ring[-1, 2] = deck
         rings.append(np.vstack([ring, top]))
-    parts = [loft(np.array(rings))]
+    return loft(np.array(rings))
+
+
+def watercraft(rng: np.random.Generator):
+    beam = rng.uniform(0.16, 0.4)
+    depth = rng.uniform(0.06, 0.16)
+    transom = rng.uniform(0.5, 0.95)
+    bow_shape = rng.uniform(0.4, 1.2)
+    deadrise = rng.uniform(1.2, 3.5)
+    sheer = rng.uniform(0.0, 0.08)
+    style = str(rng.choice(["motorboat", "sailboat", "ship", "rowboat"]))
+    freeboard = depth * (rng.uniform(0.8, 1.6) if style == "ship" else rng.uniform(0.3, 0.7))
+    parts = [hull(beam, depth, transom, bow_shape, deadrise, sheer, freeboard)]
     cabin_length = rng.uniform(0.15, 0.35)
     cabin_x = rng.uniform(-0.25, 0.05)
     if style in ("motorboat", "sailboat"):

@@ -78,7 +78,10 @@ def can(rng: np.random.Generator):
     return [lathe(np.array(profile), sections=48)], params, np.array([1.0, 0.0, height / 2])
 
 
-def mug(rng: np.random.Generator):
+def mug(rng: np.random.Generator, *, thickness: tuple[float, float] = (0.04, 0.1),
+        squareness: tuple[float, float] = (2.0, 5.0)):
+    """A mug; ``thickness`` and ``squareness`` are the ranges of the handle's tube radius and of its
+    loop's superellipse exponent."""
     height = rng.uniform(0.8, 1.9)
     base = rng.uniform(0.7, 1.0)
     belly = rng.uniform(-0.08, 0.12)
@@ -89,8 +92,8 @@ def mug(rng: np.random.Generator):
     body = lathe(shell_profile(outer, wall), sections=48)
     low, high = rng.uniform(0.12, 0.35) * height, rng.uniform(0.65, 0.9) * height
     reach = rng.uniform(0.3, 0.75)
-    squareness = rng.uniform(2.0, 5.0)
-    thickness = rng.uniform(0.04, 0.1)
+    squareness = rng.uniform(*squareness)
+    thickness = rng.uniform(*thickness)
     r_low = np.interp(low, height * t, radius) - thickness
     r_high = np.interp(high, height * t, radius) - thickness
     curve = superellipse(40, reach, (high - low) / 2, squareness)
