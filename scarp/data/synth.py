@@ -22,7 +22,7 @@ import numpy as np
 from scarp._version import __version__
 from scarp.data.records import SPLITS, write_shard
 from scarp.data.deform import deform_coefficients, deform_mesh
-from scarp.data.shapes import FAMILIES, area_centroid, category, make_shape
+from scarp.data.shapes import area_centroid, category, check_families, make_shape
 from scarp.data.views import ViewConfig, Viewer
 from scarp.errors import ScarpError
 from scarp.geometry.transforms import apply_pose
@@ -68,8 +68,7 @@ class Recipe:
         if self.seed < 0:
             raise ScarpError(f"--seed must be non-negative, not {self.seed}")
         _check_augment(self.stretch, self.deform)
-        if self.families not in FAMILIES:
-            raise ScarpError(f"--families must be one of {', '.join(FAMILIES)}, not {self.families!r}")
+        check_families(self.families)
         self.view.check()
         return self
 
@@ -306,14 +305,12 @@ def _augmented(vertices: np.ndarray, faces: np.ndarray, views: Sequence[int], pa
         return [(vertices, views, params)]
     groups = []
     for v in views:
-        shaped, extra = vertices, {}
+        extra = {}
         if stretch != 1.0:
             extra["stretch"] = stretch_factors(stretch, seed=seed, index=index, view=v)
-            shaped = stretch_mesh(shaped, faces, extra["stretch"])
         if deform:
             extra["deform"] = deform_coefficients(deform, symmetry, seed=seed, index=index, view=v)
-            shaped = deform_mesh(shaped, faces, extra["deform"])
-        groups.append((shaped, [v], {**params, **extra}))
+        groups.append((_reshaped(vertices, faces, extra), [v], {**params, **extra}))
     return groups
 
 

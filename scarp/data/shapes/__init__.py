@@ -83,6 +83,12 @@ FAMILIES = ("base", "wide")
 WIDE_SHARE = 0.5
 
 
+def check_families(families: str) -> None:
+    """Raise the project error unless ``families`` names a recipe of :data:`FAMILIES`."""
+    if families not in FAMILIES:
+        raise ScarpError(f"--families must be one of {', '.join(FAMILIES)}, not {families!r}")
+
+
 def make_shape(name: str, seed: int, *, families: str = "base") -> Shape:
     """Draw one shape of a category, normalised to the canonical frame.
 
@@ -95,18 +101,17 @@ def make_shape(name: str, seed: int, *, families: str = "base") -> Shape:
     """
     import trimesh
 
-    if families not in FAMILIES:
-        raise ScarpError(f"--families must be one of {', '.join(FAMILIES)}, not {families!r}")
-    generate = category(name).generate
+    check_families(families)
+    generate, family = category(name).generate, None
     extra = wide.FAMILIES.get(name, ())
     if families == "wide" and extra:
         pick = np.random.default_rng([seed, _code(name), 1])
         if pick.random() < WIDE_SHARE:
-            generate = extra[int(pick.integers(len(extra)))]
+            generate = family = extra[int(pick.integers(len(extra)))]
     rng = np.random.default_rng([seed, _code(name)])
     parts, params, front = generate(rng)
-    if generate is not category(name).generate:
-        params = {"family": generate.__name__, **params}
+    if family is not None:
+        params = {"family": family.__name__, **params}
     mesh = trimesh.util.concatenate(parts)
     vertices, faces = np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
     centroid = area_centroid(vertices, faces)
