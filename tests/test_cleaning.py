@@ -5,8 +5,10 @@ import pytest
 
 from conftest import REPO
 from scarp.data.corrupt import with_outliers, with_table
-from scarp.geometry.cleaning import clean_cloud, fit_plane, object_cluster, statistical_inliers
+from scarp.geometry.cleaning import (_listed_labels, clean_cloud, cluster_labels, fit_plane, object_cluster,
+                                     statistical_inliers)
 from scarp.io import read_points
+from scarp.kdtree import Tree
 from scarp.metrics import chamfer_distance
 
 EXAMPLE = REPO / "examples" / "mug_partial.ply"
@@ -68,6 +70,29 @@ def test_object_cluster_against_union_find(rng):
     sizes = {r: (roots == r).sum() for r in set(roots)}
     expected = np.array([sizes[r] == max(sizes.values()) or sizes[r] >= 0.05 * len(points) for r in roots])
     np.testing.assert_array_equal(object_cluster(points, radius=0.1, min_share=0.05), expected)
+
+
+def _same_groups(a, b):
+    """Whether two labellings (N,) split the points into the same groups."""
+    pairs = set(zip(a.tolist(), b.tolist()))
+    return len(pairs) == len(set(a.tolist())) == len(set(b.tolist()))
+
+
+@pytest.mark.parametrize("blobs", [1, 2])
+def test_cluster_labels_from_neighbour_lists_against_union_find(rng, blobs):
+    # Dense blobs, where every short list lies within reach, a sparse chain and strays. One dense blob:
+    # the lists give the groups. Two that touch by a link no 6-neighbour list shows: the search must run.
+    dense = rng.normal(size=(150, 3)) * 0.01
+    points = np.vstack([dense + [0.12 * k, 0, 0] for k in range(blobs)]
+                       + [np.arange(20)[:, None] * [0.08, 0, 0] + 3.0, rng.uniform(-6, 6, size=(5, 3))])
+    radius = 0.1
+    distance, index = Tree(points).query(points, k=6)
+    index = np.where(rng.uniform(size=index.shape) < 0.1, -1, index)    # some neighbours not among the points
+    expected = _naive_components(points, radius)
+    assert _same_groups(cluster_labels(points, radius=radius, listed=(distance, index)), expected)
+    assert _same_groups(cluster_labels(points, radius=radius), expected)
+    assert (_listed_labels(distance, index, radius=radius) is None) == (blobs == 2)
+    assert len(set(expected[:150 * blobs].tolist())) == 1
 
 
 def test_clean_cloud_drops_outliers_and_keeps_the_object(view, rng):

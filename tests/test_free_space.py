@@ -88,6 +88,29 @@ def test_a_view_is_one_view_and_a_merged_scan_is_not():
     assert free_space_agreement(np.array([[9.0, 9.0, 9.0]]), seen, seen.mean(axis=0)).all()
 
 
+def test_the_share_of_hidden_points_matches_a_naive_count():
+    rng = np.random.default_rng(5)
+    seen, _ = sphere_view(rng)
+    # Some points again further along about the same rays (hidden behind the first hit), some nearer
+    # (hiding it); off the ray by up to about a ray spacing, so some pairs are within half a spacing.
+    pick = rng.choice(len(seen), 60, replace=False)
+    again = seen[pick] * np.append(np.full(45, 1.15), rng.uniform(0.9, 0.999, size=15))[:, None]
+    cloud = np.vstack([seen, again + rng.normal(scale=0.06, size=again.shape) * [1, 1, 0]])
+    directions = cloud / np.linalg.norm(cloud, axis=1, keepdims=True)
+    axis = directions.mean(axis=0) / np.linalg.norm(directions.mean(axis=0))
+    pixels = cloud / (cloud @ axis)[:, None]
+    gaps = np.linalg.norm(pixels[:, None] - pixels[None], axis=2)
+    spacing = np.median(np.sort(gaps, axis=1)[:, 1])
+    ranges = np.linalg.norm(cloud, axis=1)
+    gap = 0.05 * np.sqrt(((cloud - cloud.mean(axis=0)) ** 2).sum(axis=1).mean())
+    behind = ((gaps <= 0.5 * spacing) & (ranges[:, None] > ranges[None] + gap)).any(axis=1)
+    offsets = gaps[len(seen):, :len(seen)].min(axis=1) / spacing
+    assert (offsets < 0.5).sum() > 10 and (offsets > 0.5).sum() > 10
+    assert 0.02 < behind.mean() < 0.1
+    assert single_view(cloud, np.zeros(3), hidden=behind.mean())
+    assert not single_view(cloud, np.zeros(3), hidden=behind.mean() - 1e-9)
+
+
 @pytest.mark.parametrize("seed", [3, 4])
 def test_agreement_is_invariant_when_everything_moves_together(seed):
     rng = np.random.default_rng(seed)

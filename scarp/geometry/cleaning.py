@@ -11,10 +11,11 @@ what a 160x120 one does and its spacing is as even:
 3. everything but the object's cluster (:func:`object_cluster`).
 
 KD-trees (pykdtree's for the neighbours, scipy's for the pairs) and scipy's sparse graph
-routines do the work rather than open3d's
-``remove_statistical_outlier``, ``segment_plane`` and ``cluster_dbscan``:
-importing open3d costs more than a second of every ``scarp complete`` start,
-and its RANSAC is not seeded. The tests check the first step against open3d's.
+routines do the work rather than open3d's ``remove_statistical_outlier``, ``segment_plane``
+and ``cluster_dbscan``: importing open3d costs more than a second of every ``scarp complete``
+start, and its RANSAC is not seeded. The tests check the first step against open3d's. The third
+step reads its groups off the first step's neighbour lists where those are sure to show every
+link between groups (:func:`cluster_labels`), and searches pairs only where they are not.
 """
 
 from __future__ import annotations
@@ -53,14 +54,16 @@ def statistical_inliers(points: np.ndarray, *, neighbours: int = 20, std_ratio: 
     return _inliers_and_spacing(points, neighbours=neighbours, std_ratio=std_ratio)[0]
 
 
-def _inliers_and_spacing(points: np.ndarray, *, neighbours: int = 20, std_ratio: float = 2.0) -> tuple[np.ndarray, float]:
-    """:func:`statistical_inliers` of ``points`` (N, 3), and the median distance of an inlier to its
-    nearest other inlier, read off the same neighbour lists (the KD-tree is built once)."""
+def _inliers_and_spacing(points: np.ndarray, *, neighbours: int = 20, std_ratio: float = 2.0
+                         ) -> tuple[np.ndarray, float, tuple[np.ndarray, np.ndarray] | None]:
+    """:func:`statistical_inliers` of ``points`` (N, 3), the median distance of an inlier to its
+    nearest other inlier, read off the same neighbour lists (the KD-tree is built once), and those
+    lists: distances and indices (N, neighbours + 1), each point itself among them; None for N < 2."""
     from scarp.kdtree import Tree
 
     k = min(neighbours, len(points) - 1)
     if k < 1:
-        return np.ones(len(points), dtype=bool), 0.0
+        return np.ones(len(points), dtype=bool), 0.0, None
     distance, index = Tree(points).query(points, k=k + 1)
     mean = distance[:, 1:].mean(axis=1)
     inliers = mean <= mean.mean() + std_ratio * mean.std()
@@ -71,7 +74,7 @@ def _inliers_and_spacing(points: np.ndarray, *, neighbours: int = 20, std_ratio:
     if not found.all():
         kept = points[inliers]
         nearest[~found] = Tree(kept).query(kept[~found], k=2)[0][:, 1]
-    return inliers, float(np.median(nearest)) if len(nearest) else 0.0
+    return inliers, float(np.median(nearest)) if len(nearest) else 0.0, (distance, index)
 
 
 def fit_plane(points: np.ndarray, *, threshold: float, rng: np.random.Generator,
@@ -189,28 +192,56 @@ def _is_support(points: np.ndarray, plane: np.ndarray, inliers: np.ndarray, *, m
     return int((sectors >= 0.02 * far.sum()).sum()) >= 6
 
 
-def cluster_labels(points: np.ndarray, *, radius: float) -> np.ndarray:
-    """Labels (N,) int of the groups of points (N, 3) linked by steps of at most ``radius``."""
+def cluster_labels(points: np.ndarray, *, radius: float,
+                   listed: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """Labels (N,) int of the groups of points (N, 3) linked by steps of at most ``radius``.
+
+    ``listed`` may give each point's k nearest neighbours in the cloud the points were taken from,
+    nearest first, as distances and indices (N, k) into ``points`` (-1 for a neighbour that is not
+    one of them). Where their links alone are sure to give the groups, no radius search runs.
+    """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
+    if listed is not None:
+        labels = _listed_labels(*listed, radius=radius)
+        if labels is not None:
+            return labels
     pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(points),) * 2)
     return connected_components(graph, directed=False)[1]
 
 
-def object_cluster(points: np.ndarray, *, radius: float, min_share: float = 0.02) -> np.ndarray:
+def _listed_labels(distance: np.ndarray, index: np.ndarray, *, radius: float) -> np.ndarray | None:
+    """:func:`cluster_labels` from the links of neighbour lists (N, k) alone, or None where those may
+    miss a link between two groups."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    link = (distance <= radius) & (index >= 0)
+    rows = np.concatenate([[0], np.cumsum(np.count_nonzero(link, axis=1))])
+    graph = csr_matrix((np.ones(rows[-1], dtype=np.int8), index[link], rows), shape=(len(index),) * 2)
+    labels = connected_components(graph, directed=False)[1]
+    # A link that no list shows joins two points whose lists lie wholly within reach: while such
+    # points all fall in one group, no link between groups is missing.
+    full = distance[:, -1] <= radius
+    return labels if len(np.unique(labels[full])) <= 1 else None
+
+
+def object_cluster(points: np.ndarray, *, radius: float, min_share: float = 0.02,
+                   listed: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """The object's points: the largest group of points linked by steps of at most ``radius``, and
     every other group holding at least ``min_share`` of the points (a handle seen apart from the body).
 
     Args:
         points: (N, 3).
+        listed: neighbour lists that may spare the radius search, as in :func:`cluster_labels`.
 
     Returns:
         (N,) bool.
     """
-    labels = cluster_labels(points, radius=radius)
+    labels = cluster_labels(points, radius=radius, listed=listed)
     sizes = np.bincount(labels)
     keep = (sizes == sizes.max()) | (sizes >= min_share * len(points))
     return keep[labels]
@@ -240,7 +271,7 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096) ->
     # subsample's clumps and holes set the spacing-based steps off.
     sample = points if len(points) <= max_points else points[even_thinning(points, max_points)[0]]
     everything = Cleaned(sample, np.ones(len(points), dtype=bool), None)
-    mask, spacing = _inliers_and_spacing(sample)
+    mask, spacing, neighbours = _inliers_and_spacing(sample)
     if not spacing > 0:
         return everything
     plane, on_plane = support_plane(sample[mask], rng=rng, threshold=1.5 * spacing)
@@ -248,7 +279,11 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096) ->
         mask[np.flatnonzero(mask)[on_plane]] = False
     if mask.sum() < 3:
         return everything
-    mask[np.flatnonzero(mask)[~object_cluster(sample[mask], radius=3 * spacing)]] = False
+    rows = np.flatnonzero(mask)
+    renumbered = np.full(len(sample), -1)
+    renumbered[rows] = np.arange(len(rows))
+    listed = neighbours[0][rows], renumbered[neighbours[1][rows]]
+    mask[rows[~object_cluster(sample[mask], radius=3 * spacing, listed=listed)]] = False
     if mask.sum() < max(3, 0.05 * len(sample)):
         return everything
     kept_points = sample[mask]

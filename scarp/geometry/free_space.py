@@ -64,10 +64,11 @@ def _seen_rays(seen: np.ndarray, viewpoint: np.ndarray):
     if not ahead.all():
         return None
     tree = Tree(pixels)
-    spacing = float(np.median(tree.query(pixels, k=2)[0][:, 1]))
+    nearest = tree.query(pixels, k=2)[0][:, 1]
+    spacing = float(np.median(nearest))
     if not spacing > 0:
         return None
-    return basis, tree, pixels, ranges, spacing
+    return basis, tree, pixels, ranges, spacing, nearest
 
 
 def _rms_radius(points: np.ndarray) -> float:
@@ -97,15 +98,22 @@ def _one_view(seen: np.ndarray, viewpoint: np.ndarray, *, hidden: float, margin:
     rays = _seen_rays(seen, viewpoint)
     if rays is None:
         return None
-    from scipy.spatial import cKDTree
-
-    _, _, pixels, ranges, spacing = rays
-    # Pairs of rays within half a spacing are few in one camera's view: find them by radius.
-    first, second = cKDTree(pixels).query_pairs(0.5 * spacing, output_type="ndarray").T
-    gap = margin * _rms_radius(seen)
+    _, tree, pixels, ranges, spacing, nearest = rays
+    # Rays within half a spacing of another are few in one camera's view: only theirs are listed,
+    # each list long enough to hold every ray that near (the bound is strict, so a hair wider).
+    reach = 0.5 * spacing
+    close = np.flatnonzero(nearest <= reach)
     behind = np.zeros(len(seen), dtype=bool)
-    behind[first[ranges[first] > ranges[second] + gap]] = True
-    behind[second[ranges[second] > ranges[first] + gap]] = True
+    if len(close):
+        k = 4
+        while True:
+            k *= 2
+            distance, index = tree.query(pixels[close], k=k, bound=reach * (1 + 1e-9))
+            if np.isinf(distance[:, -1]).all() or k >= len(seen):
+                break
+        near = distance <= reach
+        front = np.where(near, ranges[np.where(near, index, 0)], np.inf).min(axis=1)
+        behind[close] = ranges[close] > front + margin * _rms_radius(seen)
     return rays if behind.mean() <= hidden else None
 
 
@@ -153,7 +161,7 @@ def _agreement(points, seen, viewpoint, rays, *, silhouette: float, ray: float, 
     agree = np.ones(len(points), dtype=bool)
     if not len(points):
         return agree
-    basis, tree, _, seen_ranges, spacing = rays
+    basis, tree, _, seen_ranges, spacing, _ = rays
     pixels, ranges, ahead = _pixels(points, viewpoint, basis)
     # One query serves both tests: the seen rays nearest first, out to the wider of the two reaches.
     distance, index = tree.query(pixels[ahead], k=16, bound=max(silhouette, ray) * spacing)
