@@ -59,8 +59,8 @@ def complete_command(
     out: Annotated[Optional[str], typer.Option("-o", "--out", help="Output file, folder (mirrors the input tree) or '-' for stdout. Default: scan.ply gives scan.completed.ply beside it, a folder scans/ gives scans.completed/, '-' gives stdout.")] = None,
     category: CategoryOpt = "auto",
     weights: WeightsOpt = None,
-    merge: Annotated[bool, typer.Option("--merge", help="Add every input point the cleaning kept to the completion (a scan and its completion in one file).")] = False,
-    observed: Annotated[bool, typer.Option("--observed/--completion-only", help="Write the completion followed by the observed points the network saw (cleaned, at most 1,024), the better estimate where the object was seen; --completion-only writes the network's points alone (a fixed count).")] = True,
+    merge: Annotated[bool, typer.Option("--merge", help="With --scene: also write scene_completed.<ext>, the scene's points and every completion in one file.")] = False,
+    observed: Annotated[bool, typer.Option("--observed/--completion-only", help="Write the completion followed by every input point the cleaning kept (with --scene: the observed points the network saw, at most 1,024), the better estimate where the object was seen; --completion-only writes the network's points alone (a fixed count).")] = True,
     format: Annotated[Optional[str], typer.Option("--format", help="Format of '-' input and of the outputs (default: as the input).")] = None,
     pose_json: Annotated[bool, typer.Option("--pose-json", help="Write the pose beside each output as <output>.pose.json.")] = False,
     skip_existing: Annotated[bool, typer.Option("--skip-existing", help="Leave outputs that exist alone.")] = False,
@@ -108,9 +108,12 @@ def complete_command(
                                       progress=lambda k: progress.advance(task, k))
         _finish_batch(summary, "scenes completed")
         return
+    if merge:
+        raise ScarpError("--merge is for --scene (the scene and its completions in one file); a single "
+                         "object's output holds every point the cleaning kept already")
     with counting_progress("complete") as progress:
         task = progress.add_task("complete", total=total)
-        summary = complete_files(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
+        summary = complete_files(inputs=inputs, out=out, category=category, weights=weights,
                                  observed=observed, format=format, pose_json=pose_json,
                                  skip_existing=skip_existing, overwrite=overwrite, glob=glob, sample=sample,
                                  workers=workers, jobs=jobs, refine=refine, clean=clean, ray=ray,

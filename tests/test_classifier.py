@@ -118,6 +118,34 @@ def test_fine_tune_starts_from_its_init(datasets, tmp_path):
         train_classifier(data=[datasets[0], str(tmp_path / "can")], out=tmp_path / "other", init=tmp_path / "first")
 
 
+def test_stretched_views_against_a_naive_reference():
+    from scipy.spatial.transform import Rotation
+
+    from scarp.train.classify import _stretched
+
+    views = np.random.default_rng(1).normal(size=(4, 50, 3)).astype(np.float32)
+    out = _stretched(views, 1.5, np.random.default_rng(7))
+    # The same draws, in the order _stretched takes them.
+    rng = np.random.default_rng(7)
+    axes = Rotation.random(4, random_state=rng).as_matrix()
+    factors = np.exp(rng.uniform(-np.log(1.5), np.log(1.5), size=(4, 1, 3)))
+    for b in range(4):
+        matrix = axes[b] @ np.diag(factors[b, 0]) @ axes[b].T
+        np.testing.assert_allclose(out[b], views[b].astype(np.float64) @ matrix.T, atol=1e-5)
+    assert not np.allclose(out, views, atol=1e-2)
+
+
+def test_training_with_stretch_records_it_and_refuses_a_shrink(datasets, tmp_path):
+    from scarp.errors import ScarpError
+    from scarp.train.classify import train_classifier
+
+    train_classifier(data=datasets, out=tmp_path / "run", epochs=1, batch=8, stretch=1.4)
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["options"]["stretch"] == 1.4
+    with pytest.raises(ScarpError, match="--stretch 0.5: must be at least 1"):
+        train_classifier(data=datasets, out=tmp_path / "other", stretch=0.5)
+    assert not (tmp_path / "other").exists()
+
+
 def test_training_refuses_one_category_twice(datasets, tmp_path):
     from scarp.errors import ScarpError
     from scarp.train.classify import train_classifier

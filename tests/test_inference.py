@@ -142,14 +142,20 @@ def test_cli_complete_file_folder_and_pipe(env, tmp_path):
     assert done.returncode == 0, done.stderr
     written = read_points(tmp_path / "one.ply").points
     kept = json.loads((tmp_path / "one.ply.pose.json").read_text())["observed_points"]
-    # The completion, then the observed points at the training density (at most the card's view size).
-    assert 64 < len(written) <= 64 + kept
+    # The completion, then every point the cleaning kept, in the input's order (more than the card's
+    # view size: the network saw a subsample of them).
+    assert len(written) == 64 + kept and kept > 128
+    source = _cloud(4)
+    rows = [np.flatnonzero(np.all(np.isclose(source, point, atol=1e-6), axis=1)) for point in written[64:]]
+    assert all(len(r) == 1 for r in rows) and np.all(np.diff([r[0] for r in rows]) > 0)
     alone = run_scarp("complete", str(scans / "a.ply"), "-o", str(tmp_path / "alone.ply"), "--category", "mug",
                       "--completion-only")
     assert alone.returncode == 0, alone.stderr
     assert np.array_equal(read_points(tmp_path / "alone.ply").points, written[:64])
     assert set(json.loads((tmp_path / "one.ply.pose.json").read_text())) >= {"rotation", "quaternion", "scale"}
-    done = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"), "--merge", "--workers", "2", "--pose-json")
+    merged = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"), "--merge")
+    assert merged.returncode == 2 and b"--merge is for --scene" in merged.stderr and not (tmp_path / "out").exists()
+    done = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"), "--workers", "2", "--pose-json")
     assert done.returncode == 0, done.stderr
     kept = json.loads((tmp_path / "out" / "shelf" / "b.pcd.pose.json").read_text())["observed_points"]
     assert 0.8 * 300 <= kept <= 300

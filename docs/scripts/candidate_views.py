@@ -27,7 +27,7 @@ TOPS = (2, 3)
 
 
 def candidates(views: str, top: int) -> list[dict]:
-    from scarp.inference.batch import completers
+    from scarp.inference.batch import completers, written_points
     from scarp.inference.completer import prepare_inputs
     from scarp.io import read_points
     from scarp.metrics import chamfer_distance
@@ -52,7 +52,7 @@ def candidates(views: str, top: int) -> list[dict]:
                              scan=chamfer_distance(cloud / s, full) * 1e3, candidates=[
                                  dict(category=name, probability=c.probability, score=c.score,
                                       free_space=c.free_space, agreement=c.agreement, confidence=c.confidence,
-                                      cd=chamfer_distance(c.with_observed / s, full) * 1e3)
+                                      cd=chamfer_distance(written_points(c, cloud) / s, full) * 1e3)
                                  for name, c in ((name, by_name[name]) for name, _ in options)]))
     return rows
 

@@ -3,7 +3,7 @@
     python docs/scripts/score_views.py VIEWS [--viewpoint none] [--given] [--only c1,c2] [--json]
 
 The figure is the one ../shared/eval/score.py gives for what `scarp complete` writes (the
-completion followed by the observed points; CD-L2 x 10^3 in the true scale, against the scan's
+completion followed by every point the cleaning kept; CD-L2 x 10^3 in the true scale, against the scan's
 own), per category and as the mean of the category ratios, with the category `auto` named
 (rows: true category; columns: named). ``--given`` completes each folder with its own category's
 model instead (``--category <c>``); ``--only`` scores those category folders alone.
@@ -19,7 +19,7 @@ import numpy as np
 
 
 def main() -> None:
-    from scarp.inference.batch import completers
+    from scarp.inference.batch import completers, written_points
     from scarp.io import read_points
     from scarp.metrics import chamfer_distance
 
@@ -46,7 +46,7 @@ def main() -> None:
             record = np.load(truth)
             s, full = float(record["s"]), record["full"] / float(record["s"])
             scan.append(chamfer_distance(cloud / s, full) * 1e3)
-            output.append(chamfer_distance(result.with_observed / s, full) * 1e3)
+            output.append(chamfer_distance(written_points(result, cloud) / s, full) * 1e3)
             named[classes.index(result.category)] += 1
         rows[folder.name] = dict(views=len(truths), scan=float(np.mean(scan)), output=float(np.mean(output)),
                                  ratio=float(np.mean(output) / np.mean(scan)), named=named)

@@ -20,7 +20,7 @@ for split in train val; do
   for folder in ${MESHES:-data/meshes}/$split/*; do data+=(--data "$folder"); done
 done
 scarp train-classifier "${data[@]}" --out "$run" --init weights/classifier.json --lr "${LR:-3e-4}" \
-  --epochs "${EPOCHS:-10}" --per-category 0 --max-minutes "${MINUTES:-30}"
+  --epochs "${EPOCHS:-10}" --per-category 0 --max-minutes "${MINUTES:-30}" --stretch "${STRETCH:-1}"
 test=()
 for c in bowl bottle can mug basket plane car chair watercraft; do test+=(--data "$base/$c"); done
 scarp eval-classifier --model "$run" "${test[@]}" --json > "$run/test.json"

@@ -128,14 +128,13 @@ def load_batch(batch: list[Item], format: str | None, sample: int | None, summar
     return loaded
 
 
-def written_points(result: Completion, cloud: np.ndarray, *, merge: bool = False,
-                   observed: bool = True) -> np.ndarray:
+def written_points(result: Completion, cloud: np.ndarray, *, observed: bool = True) -> np.ndarray:
     """What ``scarp complete`` writes for ``result``, the completion of ``cloud`` (N, 3): with
-    ``merge`` the completion and every point the cleaning kept, else with ``observed`` the completion
-    and the points the network saw, else the completion alone."""
-    if merge:
-        return np.vstack([result.points, cloud[result.kept]])
-    return result.with_observed if observed else result.points
+    ``observed`` the completion (M, 3) followed by every point the cleaning kept, the measured surface
+    at its own density (on real camera views of ../shared/real_objects it comes closer to the object
+    than the network's at most 1,024 points of :attr:`Completion.with_observed`, docs/results.md),
+    else the completion alone."""
+    return np.vstack([result.points, cloud[result.kept]]) if observed else result.points
 
 
 LOW_CONFIDENCE = 0.5
@@ -161,7 +160,7 @@ def low_confidence_note(source: str, completion: Completion, advice: str = "",
 
 
 def complete_batch(batch: list[Item], models: Sequence[Completer], summary: Summary, *, target: Callable,
-                   format: str | None, sample: int | None, merge: bool, observed: bool, pose_json: bool,
+                   format: str | None, sample: int | None, observed: bool, pose_json: bool,
                    workers: int = 1, viewpoint: str | tuple = "auto", min_confidence: float = 0.0) -> None:
     """Complete and write one batch of files, adding to ``summary``; a completion whose confidence
     is below ``min_confidence`` is written as the input cloud, unchanged (its pose JSON says so);
@@ -194,7 +193,7 @@ def complete_batch(batch: list[Item], models: Sequence[Completer], summary: Summ
         note = low_confidence_note(item.source, result, advice, below=max(LOW_CONFIDENCE, min_confidence))
         if note:
             summary.notes.append(note)
-        points = cloud.points if fallback else written_points(result, cloud.points, merge=merge, observed=observed)
+        points = cloud.points if fallback else written_points(result, cloud.points, observed=observed)
         path = target(item)
         try:
             if path != "-":

@@ -22,8 +22,8 @@ the origin, where a camera's own frame puts it), completion points that lie
 in space the camera saw to be empty are removed
 (:mod:`scarp.geometry.free_space`); ``viewpoint=None`` keeps them all.
 ``Completion.points`` is the network's completion; ``Completion.with_observed``
-adds the observed points it was made from, which is what ``scarp complete``
-writes.
+adds the observed points it was made from; ``scarp complete`` writes the
+completion with every point the cleaning kept.
 """
 
 from __future__ import annotations
@@ -140,8 +140,9 @@ class Completion:
 
     @property
     def with_observed(self) -> np.ndarray:
-        """(M + K, 3) the completion followed by the observed points: what ``scarp complete`` writes.
-        Where the object was seen, the measured points are the better estimate of its surface."""
+        """(M + K, 3) the completion followed by the observed points the network saw. Where the object
+        was seen, the measured points are the better estimate of its surface; ``scarp complete``
+        writes every point the cleaning kept instead (:func:`scarp.inference.batch.written_points`)."""
         return self.points if self.observed is None else np.vstack([self.points, self.observed])
 
 

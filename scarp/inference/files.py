@@ -98,7 +98,7 @@ def _batches(items: Sequence[Item], size: int = BATCH) -> Iterator[list[Item]]:
 
 
 def complete_files(*, inputs: Sequence[str], out: str | None = None, category: str = "auto",
-                   weights: str | None = None, merge: bool = False, observed: bool = True,
+                   weights: str | None = None, observed: bool = True,
                    format: str | None = None, pose_json: bool = False, skip_existing: bool = False,
                    overwrite: bool = False, glob: str = "*", sample: int | None = None, workers: int = 1,
                    jobs: int = 0, refine: bool = True, clean: bool = True, ray: str | None = None,
@@ -107,9 +107,9 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
     """Complete every input and write one output each (see the module docstring).
 
     ``out`` None writes each result where :func:`default_output` says. Each output is the
-    completion followed by the observed points the network saw (:attr:`Completion.with_observed`);
-    ``observed=False`` writes the completion alone, ``merge`` adds every input point the cleaning
-    kept instead. ``viewpoint`` (``auto``, ``none`` or ``(x, y, z)``, see :func:`viewpoint_of`) says
+    completion followed by every input point the cleaning kept
+    (:func:`~scarp.inference.batch.written_points`); ``observed=False`` writes the completion alone.
+    ``viewpoint`` (``auto``, ``none`` or ``(x, y, z)``, see :func:`viewpoint_of`) says
     where the camera was, so that completion points in space it saw to be empty are dropped.
     ``among`` narrows ``auto`` to those categories. A completion whose
     :attr:`~scarp.inference.completer.Completion.confidence` is below ``min_confidence`` is written
@@ -168,14 +168,14 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
 
         complete_on_ray(address=ray, items=pending, target=target, summary=summary, progress=progress,
                         category=category, weights=weights, refine=refine, clean=clean, format=format,
-                        sample=sample, merge=merge, observed=observed, pose_json=pose_json, viewpoint=viewpoint,
+                        sample=sample, observed=observed, pose_json=pose_json, viewpoint=viewpoint,
                         among=among, min_confidence=min_confidence)
         return summary
     batches = list(_batches(pending))
     jobs = min(jobs or _cores(), len(batches))
     options = dict(category=category, weights=weights, refine=refine, clean=clean,
                    among=tuple(among) if among is not None else None)
-    writing = dict(format=format, sample=sample, merge=merge, observed=observed, pose_json=pose_json,
+    writing = dict(format=format, sample=sample, observed=observed, pose_json=pose_json,
                    workers=workers, viewpoint=viewpoint, min_confidence=min_confidence)
     if jobs > 1 and out != "-" and not any(item.source == "-" for item in pending):
         _complete_in_processes(batches, jobs, summary, options=options, writing=writing, target=target,

@@ -27,12 +27,12 @@ def _workers(ray) -> int:
 class _CompleteActor:
     """Holds the models; completes and writes the files of each block it is given."""
 
-    def __init__(self, *, category, weights, refine, clean, format, sample, merge, observed, pose_json, viewpoint,
+    def __init__(self, *, category, weights, refine, clean, format, sample, observed, pose_json, viewpoint,
                  among, min_confidence=0.0):
         from scarp.inference.batch import completers
 
         self.models = completers(category=category, weights=weights, refine=refine, clean=clean, among=among)
-        self.options = dict(format=format, sample=sample, merge=merge, observed=observed, pose_json=pose_json,
+        self.options = dict(format=format, sample=sample, observed=observed, pose_json=pose_json,
                             viewpoint=viewpoint, min_confidence=min_confidence)
 
     def __call__(self, block: dict) -> dict:

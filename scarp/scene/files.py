@@ -3,9 +3,9 @@
 One scene (a file or ``-``) fills the folder ``out`` itself; the scenes of a
 folder input each fill ``out/<path of the scene without its suffix>/``. A
 scene's folder holds ``object_NN<suffix>`` (each completion followed by the
-object's observed points at the training density, as ``scarp complete`` writes
-it, or with ``observed=False`` the completion alone; in the scene's frame and
-units), ``scene.json`` and, with ``merge``, ``scene_completed<suffix>``.
+observed points its network saw, at the training density, or with
+``observed=False`` the completion alone; in the scene's frame and units),
+``scene.json`` and, with ``merge``, ``scene_completed<suffix>``.
 It is written whole into a temporary folder beside it, then renamed, so an
 error leaves nothing half-written.
 """
@@ -21,7 +21,7 @@ from typing import Callable, Iterator, Sequence
 import numpy as np
 
 from scarp.errors import ScarpError
-from scarp.inference.batch import Summary, pose_record, written_points
+from scarp.inference.batch import Summary, pose_record
 from scarp.inference.files import expand_inputs
 
 
@@ -69,7 +69,8 @@ def _write_scene(folder: Path, points: np.ndarray, result, record: dict, *, suff
     temporary = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}.", suffix=".tmp"))
     try:
         for k, found in enumerate(result.objects):
-            object_points = written_points(found.completion, points, observed=observed)
+            # As docs/scenes.md scores them: with the points the network saw, not all of its piece's.
+            object_points = found.completion.with_observed if observed else found.completion.points
             write_points(temporary / f"object_{k:02d}{suffix}", object_points, format=format)
         if merge:
             everything = np.vstack([points] + [found.completion.points for found in result.objects])

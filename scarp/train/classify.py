@@ -51,7 +51,7 @@ def _features(model, inputs: np.ndarray, batch: int = 256):
 
 def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int = 30, max_minutes: float = 30.0,
                      per_category: int = 4800, batch: int = 128, lr: float = 1e-3, seed: int = 0,
-                     init: str | os.PathLike | None = None,
+                     init: str | os.PathLike | None = None, stretch: float = 1.0,
                      progress: Callable[[int, dict], None] | None = None) -> dict:
     """Train a :class:`~scarp.model.classifier.CategoryClassifier` on several datasets.
 
@@ -65,6 +65,9 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
         batch, lr, seed: mini-batch size, Adam learning rate, seed of the draws and the initialisation.
         init: start from this classifier (a card or a run folder) instead of random weights; the
             data must hold exactly its categories, and it keeps their order and its config.
+        stretch: above 1, each training view is scaled anew in every epoch by up to this factor (or
+            its inverse) along three random orthogonal axes before its features are computed: the
+            anisotropic augmentation of ``scarp data synth --stretch``, here on the views themselves.
         progress: called with (epoch, row) after every epoch.
 
     Returns:
@@ -81,6 +84,8 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
     categories = list(dict.fromkeys(read_meta(folder)["category"] for folder in data))
     if len(categories) < 2:
         raise ScarpError(f"--data needs datasets of two categories or more; got {', '.join(categories)}")
+    if not stretch >= 1:
+        raise ScarpError(f"--stretch {stretch}: must be at least 1 (1: no stretching)")
     run = Path(out)
     if run.exists() and any(run.iterdir()):
         raise ScarpError(f"{out}: is not empty; choose a new run folder")
@@ -101,7 +106,7 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
     train_labels, val_labels = torch.from_numpy(train_labels), torch.from_numpy(val_labels)
     (run / "config.json").write_text(json.dumps(dict(
         kind="classifier", model=model.config.to_dict(), input_points=256,
-        options=dict(epochs=epochs, per_category=per_category, batch=batch, lr=lr, seed=seed),
+        options=dict(epochs=epochs, per_category=per_category, batch=batch, lr=lr, seed=seed, stretch=stretch),
         init=None if start is None else dict(path=str(init), sha256=start[2]),
         data=[str(folder) for folder in data], data_recipes=[read_meta(folder)["recipe"] for folder in data],
         train_views=len(train_labels)), indent=2))
@@ -132,9 +137,11 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
             total = 0.0
             for k in range(0, len(order), batch):
                 index = order[k:k + batch]
+                features = (train_features[index] if stretch == 1 else
+                            _features(model, _stretched(train_inputs[index.numpy()], stretch, rng)))
                 # A random half of each cloud's points: the pooled features must not hinge on a few.
                 keep = torch.from_numpy(rng.permutation(train_features.shape[1])[:train_features.shape[1] // 2])
-                loss = torch.nn.functional.cross_entropy(model.classify(train_features[index][:, keep]),
+                loss = torch.nn.functional.cross_entropy(model.classify(features[:, keep]),
                                                          train_labels[index])
                 optimiser.zero_grad()
                 loss.backward()
@@ -153,6 +160,18 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
             if row["minutes"] >= max_minutes:
                 break
     return best
+
+
+def _stretched(views: np.ndarray, stretch: float, rng: np.random.Generator) -> np.ndarray:
+    """Views (B, P, 3) each scaled by factors log-uniform in [1/stretch, stretch] along three random
+    orthogonal axes, (B, P, 3) float32."""
+    from scipy.spatial.transform import Rotation
+
+    axes = Rotation.random(len(views), random_state=rng).as_matrix()
+    factors = np.exp(rng.uniform(-np.log(stretch), np.log(stretch), size=(len(views), 1, 3)))
+    # Row vectors: into the axes' frame (x @ Q), scale, and back (@ Qᵀ).
+    local = np.einsum("bpi,bij->bpj", views, axes) * factors
+    return np.einsum("bpj,bij->bpi", local, axes).astype(np.float32)
 
 
 def _initial_classifier(source: str | os.PathLike, categories: list[str]):
