@@ -228,3 +228,30 @@ def test_statistical_inliers_against_a_naive_reference(rng):
 def test_a_cloud_without_spacing_is_kept_whole_as_a_mask():
     cleaned = clean_cloud(np.ones((100, 3)))
     assert cleaned.kept.dtype == bool and cleaned.kept.all() and cleaned.plane is None
+
+
+def test_surface_against_a_naive_reference(view, rng):
+    from scarp.geometry.cleaning import SURFACE_GAP, SURFACE_SPREAD
+
+    cloud = with_outliers(view, 0.05, rng)
+    cleaned = clean_cloud(cloud)
+    # By brute force: the kept points, and any other whose mean distance to its 20 nearest others and
+    # distance to the nearest are within SURFACE_SPREAD and SURFACE_GAP times their medians (no support).
+    distance = np.sort(np.linalg.norm(cloud[:, None] - cloud[None], axis=-1), axis=1)
+    spread, gap = distance[:, 1:21].mean(axis=1), distance[:, 1]
+    lenient = (spread <= SURFACE_SPREAD * np.median(spread)) & (gap <= SURFACE_GAP * np.median(gap))
+    np.testing.assert_array_equal(cleaned.surface, cleaned.kept | lenient)
+    # More of the view than the network takes; no outlier far from it.
+    assert cleaned.surface[: len(view)].sum() > cleaned.kept[: len(view)].sum()
+    assert cleaned.surface[: len(view)].mean() > 0.99
+    gap = Tree(view).query(cloud[len(view):])[0]
+    spacing = np.median(Tree(view).query(view, k=2)[0][:, 1])
+    assert (gap > 10 * spacing).any() and not cleaned.surface[len(view):][gap > 10 * spacing].any()
+
+
+def test_surface_leaves_the_table_out(view, rng):
+    for _ in range(3):
+        cloud, plane = with_table(view, rng)
+        cleaned = clean_cloud(cloud)
+        assert cleaned.surface[: len(view)].mean() > 0.85 and cleaned.surface[len(view):].mean() < 0.05
+        assert (cleaned.surface >= cleaned.kept).all()

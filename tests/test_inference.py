@@ -142,9 +142,10 @@ def test_cli_complete_file_folder_and_pipe(env, tmp_path):
     assert done.returncode == 0, done.stderr
     written = read_points(tmp_path / "one.ply").points
     kept = json.loads((tmp_path / "one.ply.pose.json").read_text())["observed_points"]
-    # The completion, then every point the cleaning kept, in the input's order (more than the card's
-    # view size: the network saw a subsample of them).
-    assert len(written) == 64 + kept and kept > 128
+    # The completion, then the input's measured surface in its order: every point the cleaning kept
+    # (more than the card's view size: the network saw a subsample of them) and any it dropped that
+    # is not isolated.
+    assert 64 + kept <= len(written) <= 64 + 300 and kept > 128
     source = _cloud(4)
     rows = [np.flatnonzero(np.all(np.isclose(source, point, atol=1e-6), axis=1)) for point in written[64:]]
     assert all(len(r) == 1 for r in rows) and np.all(np.diff([r[0] for r in rows]) > 0)
@@ -159,7 +160,7 @@ def test_cli_complete_file_folder_and_pipe(env, tmp_path):
     assert done.returncode == 0, done.stderr
     kept = json.loads((tmp_path / "out" / "shelf" / "b.pcd.pose.json").read_text())["observed_points"]
     assert 0.8 * 300 <= kept <= 300
-    assert read_points(tmp_path / "out" / "shelf" / "b.pcd").points.shape == (64 + kept, 3)
+    assert 64 + kept <= len(read_points(tmp_path / "out" / "shelf" / "b.pcd").points) <= 64 + 300
     again = run_scarp("complete", str(scans), "-o", str(tmp_path / "out"), "--skip-existing")
     assert again.returncode == 0 and "2 skipped" in again.stderr.decode()
     piped = run_scarp("complete", "-", "-o", "-", "--format", "ply", stdin=(scans / "a.ply").read_bytes())

@@ -3,7 +3,7 @@
     python docs/scripts/score_views.py VIEWS [--viewpoint none] [--given] [--only c1,c2] [--json]
 
 The figure is the one ../shared/eval/score.py gives for what `scarp complete` writes (the
-completion followed by every point the cleaning kept; CD-L2 x 10^3 in the true scale, against the scan's
+completion followed by the measured surface; CD-L2 x 10^3 in the true scale, against the scan's
 own), per category and as the mean of the category ratios, with the category `auto` named
 (rows: true category; columns: named). ``--given`` completes each folder with its own category's
 model instead (``--category <c>``); ``--only`` scores those category folders alone.

@@ -10,6 +10,11 @@ what a 160x120 one does and its spacing is as even:
 2. a dominant plane, when it looks like a support (:func:`support_plane`);
 3. everything but the object's cluster (:func:`object_cluster`).
 
+Beside what the network takes (``kept``), it marks what is worth writing out as measured surface
+(``surface``): the kept points and every other point off the support that is not isolated. The
+first step's test drops a twentieth of a clean view, the sparse ends of grazing surfaces and thin
+parts, which are real surface and where a completion is weakest.
+
 KD-trees (pykdtree's for the neighbours, scipy's for the pairs) and scipy's sparse graph
 routines do the work rather than open3d's ``remove_statistical_outlier``, ``segment_plane``
 and ``cluster_dbscan``: importing open3d costs more than a second of every ``scarp complete``
@@ -34,11 +39,24 @@ class Cleaned:
         kept: (N,) bool, the input points that belong to the object (each within reach of a kept point).
         plane: (4,) ``(n, d)`` with ``x · n + d = 0`` of the support removed, ``n`` pointing to the
             object's side; None when no support was found.
+        surface: (N,) bool, ``kept`` and the points beside them that are measured surface too: not
+            isolated (:data:`SURFACE_SPREAD`, :data:`SURFACE_GAP`) and farther than three spacings from
+            the support.
     """
 
     points: np.ndarray
     kept: np.ndarray
     plane: np.ndarray | None
+    surface: np.ndarray
+
+
+SURFACE_SPREAD, SURFACE_GAP = 6.0, 4.0
+"""A point is not isolated (:attr:`Cleaned.surface`) where its mean distance to its 20 nearest
+others is at most ``SURFACE_SPREAD`` times the median of that distance, and its distance to the
+nearest other at most ``SURFACE_GAP`` times the median of that. Chosen on camera views of
+../shared/train_meshes, clean, with 2 % and 5 % outliers and with a table (docs/results.md): the
+lowest mean output / scan ratio of what ``scarp complete`` writes among the rules that write back
+at most a tenth of the 5 % outliers."""
 
 
 def statistical_inliers(points: np.ndarray, *, neighbours: int = 20, std_ratio: float = 2.0) -> np.ndarray:
@@ -270,13 +288,16 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096) ->
     # A dense camera's view is thinned evenly, as a sparser camera would have seen it: a random
     # subsample's clumps and holes set the spacing-based steps off.
     sample = points if len(points) <= max_points else points[even_thinning(points, max_points)[0]]
-    everything = Cleaned(sample, np.ones(len(points), dtype=bool), None)
+    everything = Cleaned(sample, np.ones(len(points), dtype=bool), None, np.ones(len(points), dtype=bool))
     mask, spacing, neighbours = _inliers_and_spacing(sample)
     if not spacing > 0:
         return everything
+    spread, gap = neighbours[0][:, 1:].mean(axis=1), neighbours[0][:, 1]
+    surface = (spread <= SURFACE_SPREAD * np.median(spread)) & (gap <= SURFACE_GAP * np.median(gap))
     plane, on_plane = support_plane(sample[mask], rng=rng, threshold=1.5 * spacing)
     if plane is not None:
         mask[np.flatnonzero(mask)[on_plane]] = False
+        surface &= np.abs(sample @ plane[:3] + plane[3]) > 3 * spacing
     if mask.sum() < 3:
         return everything
     rows = np.flatnonzero(mask)
@@ -287,11 +308,13 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096) ->
     if mask.sum() < max(3, 0.05 * len(sample)):
         return everything
     kept_points = sample[mask]
+    surface |= mask
     if len(sample) == len(points):
         kept = mask
     else:
         # An input point belongs to the object when a kept sample point is within reach of it
         # and nearer than any dropped one.
         distance, index = Tree(sample).query(points)
-        kept = mask[index] & (distance <= 3 * spacing)
-    return Cleaned(kept_points, kept, plane)
+        near = distance <= 3 * spacing
+        kept, surface = mask[index] & near, surface[index] & near
+    return Cleaned(kept_points, kept, plane, surface)

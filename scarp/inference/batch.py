@@ -130,11 +130,13 @@ def load_batch(batch: list[Item], format: str | None, sample: int | None, summar
 
 def written_points(result: Completion, cloud: np.ndarray, *, observed: bool = True) -> np.ndarray:
     """What ``scarp complete`` writes for ``result``, the completion of ``cloud`` (N, 3): with
-    ``observed`` the completion (M, 3) followed by every point the cleaning kept, the measured surface
-    at its own density (on real camera views of ../shared/real_objects it comes closer to the object
-    than the network's at most 1,024 points of :attr:`Completion.with_observed`, docs/results.md),
-    else the completion alone."""
-    return np.vstack([result.points, cloud[result.kept]]) if observed else result.points
+    ``observed`` the completion (M, 3) followed by every input point of the object's measured surface
+    (:attr:`Completion.surface`) at the camera's own density (on real camera views it comes closer to
+    the object than the network's at most 1,024 points of :attr:`Completion.with_observed`,
+    docs/results.md), else the completion alone."""
+    if not observed:
+        return result.points
+    return np.vstack([result.points, cloud[result.kept if result.surface is None else result.surface]])
 
 
 LOW_CONFIDENCE = 0.5

@@ -23,7 +23,8 @@ in space the camera saw to be empty are removed
 (:mod:`scarp.geometry.free_space`); ``viewpoint=None`` keeps them all.
 ``Completion.points`` is the network's completion; ``Completion.with_observed``
 adds the observed points it was made from; ``scarp complete`` writes the
-completion with every point the cleaning kept.
+completion with every input point of the object's measured surface
+(``Completion.surface``).
 """
 
 from __future__ import annotations
@@ -104,6 +105,10 @@ class Completion:
         free_space: the share of the network's completion points that agree with the camera's
             view (and were kept), or None where no viewpoint applied: none given, or the cloud
             is not one camera's view from it (:func:`scarp.geometry.free_space.single_view`).
+        surface: (N,) bool, the input points that are measured surface of the object: ``kept`` and
+            those the cleaning's stray test dropped but that are not isolated, off the support
+            (:attr:`scarp.geometry.Cleaned.surface`); what ``scarp complete`` writes after the
+            completion. None: as ``kept``.
     """
 
     points: np.ndarray
@@ -118,6 +123,7 @@ class Completion:
     probability: float | None = None
     observed: np.ndarray | None = None
     free_space: float | None = None
+    surface: np.ndarray | None = None
 
     @property
     def agreement(self) -> float | None:
@@ -142,7 +148,7 @@ class Completion:
     def with_observed(self) -> np.ndarray:
         """(M + K, 3) the completion followed by the observed points the network saw. Where the object
         was seen, the measured points are the better estimate of its surface; ``scarp complete``
-        writes every point the cleaning kept instead (:func:`scarp.inference.batch.written_points`)."""
+        writes every point of :attr:`surface` instead (:func:`scarp.inference.batch.written_points`)."""
         return self.points if self.observed is None else np.vstack([self.points, self.observed])
 
 
@@ -278,7 +284,7 @@ class Completer:
         return Completion(points=points, canonical=canonical, rotation=rotation,
                           translation=translation * extent + centre, scale=float(out["scale"][j] * extent),
                           category=self.category, score=explained_fraction(prepared.points, points),
-                          kept=prepared.kept, plane=prepared.plane, observed=prepared.points,
+                          kept=prepared.kept, plane=prepared.plane, observed=prepared.points, surface=prepared.surface,
                           free_space=free_space)
 
 
@@ -294,6 +300,7 @@ class Prepared:
         plane: (4,) the support removed, or None.
         seen: (N, 3) float64 every input point, cleaned or not: what the camera saw. A table
             or a stray point the cleaning removed still shows space the camera saw to be empty.
+        surface: (N,) bool, the input points that are measured surface (:attr:`Completion.surface`).
     """
 
     local: np.ndarray
@@ -303,6 +310,7 @@ class Prepared:
     kept: np.ndarray
     plane: np.ndarray | None
     seen: np.ndarray
+    surface: np.ndarray
 
 
 def prepare_input(cloud: np.ndarray, *, size: int, view_points: int = TRAINING_VIEW_POINTS, clean: bool = True,
@@ -340,7 +348,7 @@ def prepare_inputs(clouds: Sequence[np.ndarray], *, size: int, view_points: int 
 
 def _normalised(cloud: np.ndarray, *, view_points: int, clean: bool, name: str):
     """The steps of :func:`prepare_input` before the sampling: ``(local, points, centre, extent, kept,
-    plane, seen)`` with ``local`` the (K, 3) float32 ``(points − centre) / extent``."""
+    plane, seen, surface)`` with ``local`` the (K, 3) float32 ``(points − centre) / extent``."""
     from scarp.geometry import clean_cloud
 
     cloud = np.asarray(cloud, dtype=np.float64)
@@ -351,9 +359,10 @@ def _normalised(cloud: np.ndarray, *, view_points: int, clean: bool, name: str):
     if not np.isfinite(cloud).all():
         raise ScarpError(f"{name}: has NaN or Inf coordinates")
     seen, kept, plane = cloud, np.ones(len(cloud), dtype=bool), None
+    surface = kept
     if clean:
         cleaned = clean_cloud(cloud)
-        kept, plane, cloud = cleaned.kept, cleaned.plane, cloud[cleaned.kept]
+        kept, plane, surface, cloud = cleaned.kept, cleaned.plane, cleaned.surface, cloud[cleaned.kept]
     if len(cloud) > view_points:
         # The network learnt on views of this many points; FPS of a denser view is another input.
         cloud = cloud[np.sort(np.random.default_rng(0).choice(len(cloud), view_points, replace=False))]
@@ -362,7 +371,7 @@ def _normalised(cloud: np.ndarray, *, view_points: int, clean: bool, name: str):
     if not extent > 1e-12 * max(1.0, np.abs(centre).max()):
         raise ScarpError(f"{name}: all points are identical; there is no shape to complete")
     local = ((cloud - centre) / extent).astype(np.float32)
-    return local, cloud, centre, extent, kept, plane, seen
+    return local, cloud, centre, extent, kept, plane, seen, surface
 
 
 def viewpoints_of(viewpoint, count: int) -> list[np.ndarray | None]:

@@ -107,7 +107,7 @@ def complete_files(*, inputs: Sequence[str], out: str | None = None, category: s
     """Complete every input and write one output each (see the module docstring).
 
     ``out`` None writes each result where :func:`default_output` says. Each output is the
-    completion followed by every input point the cleaning kept
+    completion followed by the input's measured surface
     (:func:`~scarp.inference.batch.written_points`); ``observed=False`` writes the completion alone.
     ``viewpoint`` (``auto``, ``none`` or ``(x, y, z)``, see :func:`viewpoint_of`) says
     where the camera was, so that completion points in space it saw to be empty are dropped.

@@ -1,0 +1,83 @@
+"""Rules for which input points `scarp complete` writes after the completion, scored on views made
+by ../shared/eval/make_views.py (and perturb.py): how ``SURFACE_SPREAD`` and ``SURFACE_GAP``
+(scarp.geometry.cleaning) were chosen.
+
+    python docs/scripts/surface_rules.py VIEWS [VIEWS ...] [--clean CLEAN_VIEWS]
+
+Each view is completed once (``--category auto``, camera at the origin); each rule then writes the
+completion with the points the cleaning kept and the other points it admits (off the support, as
+``Cleaned.surface``). Printed per folder: the mean of the category ratios (output / scan CD, as
+docs/scripts/score_views.py) and, with ``--clean`` (the folder perturb.py started from, whose views
+are the first points of each perturbed one), the share of the added points that each rule writes.
+A rule ``spread S, gap G`` admits a point whose mean distance to its 20 nearest others is at most S
+times the median of it and whose distance to its nearest other is at most G times the median of
+that. The neighbours are those of the whole view, as the cleaning's are up to 4,096 points.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+RULES = {"kept only": (0.0, 0.0), "spread 3": (3.0, np.inf), "spread 6": (6.0, np.inf),
+         "gap 3": (np.inf, 3.0), "spread 6, gap 4": (6.0, 4.0), "spread 6, gap 6": (6.0, 6.0)}
+
+
+def admitted(cloud: np.ndarray, result, spread_limit: float, gap_limit: float) -> np.ndarray:
+    """(N,) bool: what a rule writes of ``cloud`` (N, 3) beside the completion ``result``."""
+    from scarp.kdtree import Tree
+
+    if spread_limit == 0:
+        return result.kept
+    distance = Tree(cloud).query(cloud, k=21)[0]
+    spread, gap = distance[:, 1:].mean(axis=1), distance[:, 1]
+    ok = (spread <= spread_limit * np.median(spread)) & (gap <= gap_limit * np.median(gap))
+    if result.plane is not None:
+        kept = cloud[result.kept]
+        spacing = np.median(Tree(kept).query(kept, k=2)[0][:, 1])
+        ok &= np.abs(cloud @ result.plane[:3] + result.plane[3]) > 3 * spacing
+    return result.kept | ok
+
+
+def main() -> None:
+    from scarp.inference.batch import completers
+    from scarp.io import read_points
+    from scarp.metrics import chamfer_distance
+
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("views", nargs="+")
+    parser.add_argument("--clean")
+    args = parser.parse_args()
+    auto = completers(category="auto", weights=None)[0]
+    print("| views | " + " | ".join(RULES) + " |")
+    print("|---|" + "---|" * len(RULES))
+    for views in args.views:
+        outputs = {name: {} for name in RULES}
+        scans, added = {}, {name: [] for name in RULES}
+        for folder in sorted(p for p in Path(views).iterdir() if p.is_dir()):
+            truths = sorted(folder.glob("*.npz"))
+            clouds = [read_points(t.with_suffix(".ply")).points for t in truths]
+            results = auto.complete(clouds, viewpoint=np.zeros(3))
+            for truth, cloud, result in zip(truths, clouds, results):
+                record = np.load(truth)
+                s, full = float(record["s"]), record["full"] / float(record["s"])
+                scans.setdefault(folder.name, []).append(chamfer_distance(cloud / s, full))
+                start = (len(read_points(Path(args.clean) / folder.name / truth.with_suffix(".ply").name).points)
+                         if args.clean else len(cloud))
+                for name, (spread_limit, gap_limit) in RULES.items():
+                    mask = admitted(cloud, result, spread_limit, gap_limit)
+                    written = np.vstack([result.points, cloud[mask]])
+                    outputs[name].setdefault(folder.name, []).append(chamfer_distance(written / s, full))
+                    if start < len(cloud):
+                        added[name].append(mask[start:].mean())
+        cells = []
+        for name in RULES:
+            ratio = np.mean([np.mean(outputs[name][c]) / np.mean(scans[c]) for c in scans])
+            cells.append(f"{ratio:.3f}" + (f" ({np.mean(added[name]):.2f})" if added[name] else ""))
+        print(f"| {views} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
