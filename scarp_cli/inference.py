@@ -60,7 +60,7 @@ def complete_command(
     category: CategoryOpt = "auto",
     weights: WeightsOpt = None,
     merge: Annotated[bool, typer.Option("--merge", help="With --scene: also write scene_completed.<ext>, the scene's points and every completion in one file.")] = False,
-    observed: Annotated[bool, typer.Option("--observed/--completion-only", help="Write the completion followed by the measured surface: every input point the cleaning kept and those its stray test dropped that are not isolated (with --scene: the observed points the network saw, at most 1,024), the better estimate where the object was seen; --completion-only writes the network's points alone (a fixed count).")] = True,
+    observed: Annotated[bool, typer.Option("--observed/--completion-only", help="Write the completion followed by the measured surface: every input point the cleaning kept and those it dropped that are not isolated and not on the table (with --scene: the observed points the network saw, at most 1,024), the better estimate where the object was seen; --completion-only writes the network's points alone (a fixed count).")] = True,
     format: Annotated[Optional[str], typer.Option("--format", help="Format of '-' input and of the outputs (default: as the input).")] = None,
     pose_json: Annotated[bool, typer.Option("--pose-json", help="Write the pose beside each output as <output>.pose.json.")] = False,
     skip_existing: Annotated[bool, typer.Option("--skip-existing", help="Leave outputs that exist alone.")] = False,

@@ -241,12 +241,20 @@ def test_surface_against_a_naive_reference(view, rng):
     spread, gap = distance[:, 1:21].mean(axis=1), distance[:, 1]
     lenient = (spread <= SURFACE_SPREAD * np.median(spread)) & (gap <= SURFACE_GAP * np.median(gap))
     np.testing.assert_array_equal(cleaned.surface, cleaned.kept | lenient)
-    # More of the view than the network takes; no outlier far from it.
-    assert cleaned.surface[: len(view)].sum() > cleaned.kept[: len(view)].sum()
-    assert cleaned.surface[: len(view)].mean() > 0.99
+    # On the clean view, more than the network takes; with outliers, none far from the view.
+    alone = clean_cloud(view)
+    assert alone.surface.sum() > alone.kept.sum() and alone.surface.mean() > 0.98
     gap = Tree(view).query(cloud[len(view):])[0]
     spacing = np.median(Tree(view).query(view, k=2)[0][:, 1])
     assert (gap > 10 * spacing).any() and not cleaned.surface[len(view):][gap > 10 * spacing].any()
+
+
+def test_surface_leaves_a_small_far_clump_out(view, rng):
+    # Ten points together, well away from the object: each one's 20 nearest reach the object.
+    far = view.mean(axis=0) + 3 * np.ptp(view, axis=0)
+    clump = far + 0.002 * rng.normal(size=(10, 3))
+    cleaned = clean_cloud(np.vstack([view, clump]))
+    assert not cleaned.kept[len(view):].any() and not cleaned.surface[len(view):].any()
 
 
 def test_surface_leaves_the_table_out(view, rng):

@@ -5,10 +5,12 @@ by ../shared/eval/make_views.py (and perturb.py): how ``SURFACE_SPREAD`` and ``S
     python docs/scripts/surface_rules.py VIEWS [VIEWS ...] [--clean CLEAN_VIEWS]
 
 Each view is completed once (``--category auto``, camera at the origin); each rule then writes the
-completion with the points the cleaning kept and the other points it admits (off the support, as
-``Cleaned.surface``). Printed per folder: the mean of the category ratios (output / scan CD, as
-docs/scripts/score_views.py) and, with ``--clean`` (the folder perturb.py started from, whose views
-are the first points of each perturbed one), the share of the added points that each rule writes.
+completion with the points the cleaning kept and the other points the rule admits (off the
+support, as ``Cleaned.surface``); "the network's points" writes what
+``Completion.with_observed`` holds (at most 1,024 points). Printed per folder: the mean of the
+category ratios (output / scan CD, as docs/scripts/score_views.py) and, with ``--clean`` (the folder
+perturb.py started from, whose views are the first points of each perturbed one), the share of the
+added points that each rule writes.
 A rule ``spread S, gap G`` admits a point whose mean distance to its 20 nearest others is at most S
 times the median of it and whose distance to its nearest other is at most G times the median of
 that. The neighbours are those of the whole view, as the cleaning's are up to 4,096 points.
@@ -21,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-RULES = {"kept only": (0.0, 0.0), "spread 3": (3.0, np.inf), "spread 6": (6.0, np.inf),
+RULES = {"the network's points": None, "kept only": (0.0, 0.0), "spread 3": (3.0, np.inf), "spread 6": (6.0, np.inf),
          "gap 3": (np.inf, 3.0), "spread 6, gap 4": (6.0, 4.0), "spread 6, gap 6": (6.0, 6.0)}
 
 
@@ -66,12 +68,16 @@ def main() -> None:
                 scans.setdefault(folder.name, []).append(chamfer_distance(cloud / s, full))
                 start = (len(read_points(Path(args.clean) / folder.name / truth.with_suffix(".ply").name).points)
                          if args.clean else len(cloud))
-                for name, (spread_limit, gap_limit) in RULES.items():
-                    mask = admitted(cloud, result, spread_limit, gap_limit)
-                    written = np.vstack([result.points, cloud[mask]])
+                for name, limits in RULES.items():
+                    if limits is None:
+                        # What Completion.with_observed holds: at most the training view's count.
+                        written = result.with_observed
+                    else:
+                        mask = admitted(cloud, result, *limits)
+                        written = np.vstack([result.points, cloud[mask]])
+                        if start < len(cloud):
+                            added[name].append(mask[start:].mean())
                     outputs[name].setdefault(folder.name, []).append(chamfer_distance(written / s, full))
-                    if start < len(cloud):
-                        added[name].append(mask[start:].mean())
         cells = []
         for name in RULES:
             ratio = np.mean([np.mean(outputs[name][c]) / np.mean(scans[c]) for c in scans])

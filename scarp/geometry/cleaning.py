@@ -12,8 +12,9 @@ what a 160x120 one does and its spacing is as even:
 
 Beside what the network takes (``kept``), it marks what is worth writing out as measured surface
 (``surface``): the kept points and every other point off the support that is not isolated. The
-first step's test drops a twentieth of a clean view, the sparse ends of grazing surfaces and thin
-parts, which are real surface and where a completion is weakest.
+first step drops a twentieth of a clean view, the sparse ends of grazing surfaces and thin parts,
+which are real surface and where a completion is weakest; on a view with stray points the first
+step keeps more of those and the third drops them as small groups.
 
 KD-trees (pykdtree's for the neighbours, scipy's for the pairs) and scipy's sparse graph
 routines do the work rather than open3d's ``remove_statistical_outlier``, ``segment_plane``
@@ -39,7 +40,7 @@ class Cleaned:
         kept: (N,) bool, the input points that belong to the object (each within reach of a kept point).
         plane: (4,) ``(n, d)`` with ``x · n + d = 0`` of the support removed, ``n`` pointing to the
             object's side; None when no support was found.
-        surface: (N,) bool, ``kept`` and the points beside them that are measured surface too: not
+        surface: (N,) bool, ``kept`` and the other points that are measured surface too: not
             isolated (:data:`SURFACE_SPREAD`, :data:`SURFACE_GAP`) and farther than three spacings from
             the support.
     """

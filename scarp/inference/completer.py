@@ -106,7 +106,7 @@ class Completion:
             view (and were kept), or None where no viewpoint applied: none given, or the cloud
             is not one camera's view from it (:func:`scarp.geometry.free_space.single_view`).
         surface: (N,) bool, the input points that are measured surface of the object: ``kept`` and
-            those the cleaning's stray test dropped but that are not isolated, off the support
+            those the cleaning dropped but that are not isolated, off the support
             (:attr:`scarp.geometry.Cleaned.surface`); what ``scarp complete`` writes after the
             completion. None: as ``kept``.
     """
