@@ -2,7 +2,9 @@
 object (where one exists), the partial, SCARP's completion and the truth, in the observed pose;
 and docs/figures/readme_nine.png, the first test view of every category with its completion.
 
-    python docs/figures/make_nine_figures.py [--data data] [--real data/real]
+    python docs/figures/make_nine_figures.py [--data data] [--real data/real] [--only c1,c2]
+
+``--only`` draws those categories' pictures alone, and not readme_nine.png (which needs all nine).
 
 Completions come from the installed weights (`scarp complete --category <category>
 --completion-only`): what the network adds, without the observed points that `scarp complete`
@@ -28,10 +30,15 @@ def main() -> None:
     parser.add_argument("--data", default="data")
     parser.add_argument("--real", default="data/real")
     parser.add_argument("--examples", type=int, default=3)
+    parser.add_argument("--only")
     args = parser.parse_args()
+    chosen = args.only.split(",") if args.only else list(CATEGORIES)
+    unknown = sorted(set(chosen) - set(CATEGORIES))
+    if unknown:
+        parser.error(f"--only: unknown categories {', '.join(unknown)}")
     overview, names = [], []
     keep = Path(tempfile.mkdtemp())
-    for name in CATEGORIES:
+    for name in chosen:
         with tempfile.TemporaryDirectory() as folder:
             work = Path(folder)
             rows = [(load_split(Path(args.data) / name, "test"), k, f"test {k}") for k in range(args.examples)]
@@ -55,8 +62,9 @@ def main() -> None:
             subprocess.run(["scarp", "render", *panels, "--grid", "3", "--titles", ",".join(titles),
                             "--point-size", "1.5", "-o", f"docs/figures/nine_{name}.png"], check=True)
         print(f"docs/figures/nine_{name}.png")
-    subprocess.run(["scarp", "render", *overview, "--grid", "3", "--titles", ",".join(names), "--point-size", "1.5",
-                    "-o", "docs/figures/readme_nine.png"], check=True)
+    if not args.only:
+        subprocess.run(["scarp", "render", *overview, "--grid", "3", "--titles", ",".join(names),
+                        "--point-size", "1.5", "-o", "docs/figures/readme_nine.png"], check=True)
     shutil.rmtree(keep)
 
 
