@@ -263,3 +263,13 @@ def test_surface_leaves_the_table_out(view, rng):
         cleaned = clean_cloud(cloud)
         assert cleaned.surface[: len(view)].mean() > 0.85 and cleaned.surface[len(view):].mean() < 0.05
         assert (cleaned.surface >= cleaned.kept).all()
+
+
+def test_surface_limits_are_the_callers(view, rng):
+    cloud = with_outliers(view, 0.05, rng)
+    strict = clean_cloud(cloud, surface_spread=0.0, surface_gap=0.0)
+    loose = clean_cloud(cloud, surface_spread=np.inf, surface_gap=np.inf)
+    # The limits change what is written, never what the network takes.
+    np.testing.assert_array_equal(strict.kept, clean_cloud(cloud).kept)
+    np.testing.assert_array_equal(strict.surface, strict.kept)
+    assert loose.surface.all() and (clean_cloud(cloud).surface <= loose.surface).all()

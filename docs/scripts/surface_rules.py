@@ -11,9 +11,9 @@ support, as ``Cleaned.surface``); "the network's points" writes what
 category ratios (output / scan CD, as docs/scripts/score_views.py) and, with ``--clean`` (the folder
 perturb.py started from, whose views are the first points of each perturbed one), the share of the
 added points that each rule writes.
-A rule ``spread S, gap G`` admits a point whose mean distance to its 20 nearest others is at most S
-times the median of it and whose distance to its nearest other is at most G times the median of
-that. The neighbours are those of the whole view, as the cleaning's are up to 4,096 points.
+A rule ``spread S, gap G`` is ``Cleaned.surface`` of ``clean_cloud(cloud, surface_spread=S,
+surface_gap=G)``: a point whose mean distance to its 20 nearest others is at most S times the median
+of it and whose distance to its nearest other is at most G times the median of that.
 """
 
 from __future__ import annotations
@@ -27,23 +27,8 @@ RULES = {"the network's points": None, "kept only": (0.0, 0.0), "spread 3": (3.0
          "gap 3": (np.inf, 3.0), "spread 6, gap 4": (6.0, 4.0), "spread 6, gap 6": (6.0, 6.0)}
 
 
-def admitted(cloud: np.ndarray, result, spread_limit: float, gap_limit: float) -> np.ndarray:
-    """(N,) bool: what a rule writes of ``cloud`` (N, 3) beside the completion ``result``."""
-    from scarp.kdtree import Tree
-
-    if spread_limit == 0:
-        return result.kept
-    distance = Tree(cloud).query(cloud, k=21)[0]
-    spread, gap = distance[:, 1:].mean(axis=1), distance[:, 1]
-    ok = (spread <= spread_limit * np.median(spread)) & (gap <= gap_limit * np.median(gap))
-    if result.plane is not None:
-        kept = cloud[result.kept]
-        spacing = np.median(Tree(kept).query(kept, k=2)[0][:, 1])
-        ok &= np.abs(cloud @ result.plane[:3] + result.plane[3]) > 3 * spacing
-    return result.kept | ok
-
-
 def main() -> None:
+    from scarp.geometry import clean_cloud
     from scarp.inference.batch import completers
     from scarp.io import read_points
     from scarp.metrics import chamfer_distance
@@ -73,7 +58,9 @@ def main() -> None:
                         # What Completion.with_observed holds: at most the training view's count.
                         written = result.with_observed
                     else:
-                        mask = admitted(cloud, result, *limits)
+                        spread, gap = limits
+                        mask = result.kept if spread == 0 else clean_cloud(
+                            cloud, surface_spread=spread, surface_gap=gap).surface
                         written = np.vstack([result.points, cloud[mask]])
                         if start < len(cloud):
                             added[name].append(mask[start:].mean())

@@ -56,8 +56,8 @@ SURFACE_SPREAD, SURFACE_GAP = 6.0, 4.0
 others is at most ``SURFACE_SPREAD`` times the median of that distance, and its distance to the
 nearest other at most ``SURFACE_GAP`` times the median of that. Chosen on camera views of
 ../shared/train_meshes, clean, with 2 % and 5 % outliers and with a table (docs/results.md): the
-lowest mean output / scan ratio of what ``scarp complete`` writes among the rules that write back
-at most a tenth of the 5 % outliers."""
+lowest mean output / scan ratio of what ``scarp complete`` writes among the rules that wrote back
+at most a tenth of the 5 % outliers (it writes back 10.1 % of them, docs/results.md)."""
 
 
 def statistical_inliers(points: np.ndarray, *, neighbours: int = 20, std_ratio: float = 2.0) -> np.ndarray:
@@ -266,7 +266,8 @@ def object_cluster(points: np.ndarray, *, radius: float, min_share: float = 0.02
     return keep[labels]
 
 
-def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096) -> Cleaned:
+def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096, surface_spread: float = SURFACE_SPREAD,
+                surface_gap: float = SURFACE_GAP) -> Cleaned:
     """The object's points of a scan: stray points, a support plane and loose clusters removed.
 
     Distances are set by the cloud's own median point spacing, so units,
@@ -276,6 +277,8 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096) ->
         points: (N, 3) a view of one object, possibly with outliers and a table.
         seed: seed of the subsample and of RANSAC.
         max_points: the steps run on an even thinning to about this many points where there are more.
+        surface_spread, surface_gap: the limits of :attr:`Cleaned.surface` (docs/scripts/surface_rules.py
+            scores others).
 
     Returns:
         a :class:`Cleaned`. Where the cleaning would leave less than 5 % of the
@@ -294,7 +297,7 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096) ->
     if not spacing > 0:
         return everything
     spread, gap = neighbours[0][:, 1:].mean(axis=1), neighbours[0][:, 1]
-    surface = (spread <= SURFACE_SPREAD * np.median(spread)) & (gap <= SURFACE_GAP * np.median(gap))
+    surface = (spread <= surface_spread * np.median(spread)) & (gap <= surface_gap * np.median(gap))
     plane, on_plane = support_plane(sample[mask], rng=rng, threshold=1.5 * spacing)
     if plane is not None:
         mask[np.flatnonzero(mask)[on_plane]] = False
