@@ -76,7 +76,7 @@ def complete_command(
     gravity: GravityOpt = True,
     viewpoint: ViewpointOpt = "auto",
     categories: CategoriesOpt = None,
-    min_confidence: Annotated[float, typer.Option("--min-confidence", help="Write the scan unchanged where the completion's confidence (0-1: how well it agrees with the observed points and the space the camera saw to be empty, and under auto how probable its category is; in the --pose-json file; none without a viewpoint) is below this. Completions below 0.5 are reported on stderr in any case.")] = 0.0,
+    min_confidence: Annotated[float, typer.Option("--min-confidence", help="Write the scan unchanged where the completion's confidence (0-1: how well it agrees with the observed points and the space the camera saw to be empty, and under auto how typical the view is of the classifier's training views; in the --pose-json file; none without a viewpoint) is below this. Completions below 0.5 are reported on stderr in any case.")] = 0.0,
 ) -> None:
     """Complete partial point clouds: the whole object, in the pose and units it was observed in.
 

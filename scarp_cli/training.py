@@ -151,6 +151,7 @@ def train_classifier_command(
     lr: Annotated[float, typer.Option("--lr", help="Adam learning rate (cosine-annealed over the epochs).")] = 1e-3,
     init: Annotated[Optional[str], typer.Option("--init", help="Fine-tune this classifier (a card, e.g. weights/classifier.json, or a run folder) instead of starting from random weights.")] = None,
     stretch: Annotated[float, typer.Option("--stretch", help="Scale each training view anew every epoch by up to this factor (or its inverse) along three random orthogonal axes; 1: off.")] = 1.0,
+    context: Annotated[bool, typer.Option("--context", help="A new classifier joins each point's features by the mean, maximum and minimum over its neighbourhood (a fine-tune keeps its start's).")] = False,
 ) -> None:
     """Train the category classifier that lets `--category auto` run one model per file.
 
@@ -163,7 +164,7 @@ def train_classifier_command(
     with counting_progress("epoch") as progress:
         task = progress.add_task("epoch", total=epochs)
         best = train_classifier(data=data, out=out, epochs=epochs, max_minutes=max_minutes, per_category=per_category,
-                                seed=seed, lr=lr, init=init, stretch=stretch,
+                                seed=seed, lr=lr, init=init, stretch=stretch, context=context,
                                 progress=lambda epoch, row: progress.update(task, completed=epoch))
     say(f"epoch {best['epoch']}: validation accuracy {best['val_accuracy']:.4f}; model in {out}/model.safetensors")
 

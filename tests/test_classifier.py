@@ -9,7 +9,7 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("e3nn")
 
 from conftest import run_scarp  # noqa: E402
-from scarp.model.classifier import CategoryClassifier, invariant_features  # noqa: E402
+from scarp.model.classifier import CategoryClassifier, context_features, invariant_features  # noqa: E402
 from scarp.model.config import ClassifierConfig  # noqa: E402
 
 
@@ -47,9 +47,36 @@ def test_features_against_a_naive_reference(rng):
         np.testing.assert_allclose(features[i], expected, atol=1e-9)
 
 
-def test_classifier_logits_are_invariant_in_float64(rng):
+def test_context_features_against_a_naive_reference(rng):
+    x = _cloud(rng, 60)
+    plain = invariant_features(torch.from_numpy(x[None]), neighbours=8)[0].numpy()
+    features = invariant_features(torch.from_numpy(x[None]), neighbours=8, context=True)[0].numpy()
+    assert features.shape == (60, 70)
+    near = [np.argsort(np.linalg.norm(x - x[i], axis=1))[:8] for i in range(60)]
+    means = np.array([plain[n].mean(axis=0) for n in near])
+    for i in (0, 17, 59):
+        expected = [plain[i], means[i], plain[near[i]].max(axis=0), plain[near[i]].min(axis=0), means[near[i]].mean(axis=0)]
+        np.testing.assert_allclose(features[i], np.concatenate(expected), atol=1e-9)
+
+
+def test_context_features_do_not_change_under_a_similarity_transform(rng):
+    x = torch.from_numpy(np.stack([_cloud(rng) for _ in range(2)]))
+    r, s, t = _similarity(rng)
+    moved = s * x @ torch.from_numpy(r).T + torch.from_numpy(t)
+    assert torch.allclose(invariant_features(x, context=True), invariant_features(moved, context=True), atol=1e-7)
+
+
+def test_context_features_do_not_depend_on_the_order_of_the_neighbours(rng):
+    features = torch.from_numpy(rng.normal(size=(2, 30, 4)))
+    index = torch.from_numpy(rng.integers(0, 30, size=(2, 30, 5)))
+    shuffled = index[..., torch.from_numpy(rng.permutation(5))]
+    assert torch.allclose(context_features(features, index), context_features(features, shuffled))
+
+
+@pytest.mark.parametrize("context", [False, True])
+def test_classifier_logits_are_invariant_in_float64(rng, context):
     torch.manual_seed(0)
-    model = CategoryClassifier(ClassifierConfig(categories=("mug", "bowl", "can"))).double().eval()
+    model = CategoryClassifier(ClassifierConfig(categories=("mug", "bowl", "can"), context=context)).double().eval()
     x = torch.from_numpy(_cloud(rng)[None])
     r, s, t = _similarity(rng)
     moved = s * x @ torch.from_numpy(r).T + torch.from_numpy(t)
@@ -77,6 +104,15 @@ def test_training_export_and_confusion(datasets, tmp_path):
     best = train_classifier(data=datasets, out=tmp_path / "run", epochs=3, batch=8)
     rows = [json.loads(line) for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
     assert [row["epoch"] for row in rows] == [1, 2, 3] and best["val_accuracy"] == max(r["val_accuracy"] for r in rows)
+    # The typicality statistics of the training views are kept beside the weights: half score 1.
+    from scarp.inference.weights import read_weights
+    from scarp.train.loop import cached_network_inputs
+
+    state = read_weights(tmp_path / "run" / "model.safetensors")
+    assert state["typical.means"].shape == (2, 128) and state["typical.precision"].shape == (128, 128)
+    train = np.concatenate([cached_network_inputs(folder, "train", 256) for folder in datasets])
+    typical = Classifier.load(tmp_path / "run").assess(train)[1]
+    assert np.mean(typical == 1) == pytest.approx(0.5, abs=0.05) and typical.min() > 0
     result = confusion_matrix(model=Classifier.load(tmp_path / "run"), data=datasets, split="test")
     assert result["categories"] == ["mug", "bowl"] and result["classes"] == ["mug", "bowl"]
     assert [sum(row) for row in result["confusion"]] == result["counts"]
@@ -109,7 +145,8 @@ def test_fine_tune_starts_from_its_init(datasets, tmp_path):
     if best["epoch"] == 0:
         tuned = read_weights(tmp_path / "tuned" / "model.safetensors")
         assert all(torch.equal(tuned[name], tensor)
-                   for name, tensor in read_weights(tmp_path / "first" / "model.safetensors").items())
+                   for name, tensor in read_weights(tmp_path / "first" / "model.safetensors").items()
+                   if not name.startswith("typical."))
     config = json.loads((tmp_path / "tuned" / "config.json").read_text())
     assert config["model"]["categories"] == start.categories
     assert config["init"]["sha256"] == sha256_of(tmp_path / "first" / "model.safetensors")
@@ -144,6 +181,19 @@ def test_training_with_stretch_records_it_and_refuses_a_shrink(datasets, tmp_pat
     with pytest.raises(ScarpError, match="--stretch 0.5: must be at least 1"):
         train_classifier(data=datasets, out=tmp_path / "other", stretch=0.5)
     assert not (tmp_path / "other").exists()
+
+
+def test_a_context_classifier_trains_and_its_fine_tune_keeps_the_context(datasets, tmp_path):
+    from scarp.inference.classify import Classifier
+    from scarp.train.classify import train_classifier
+
+    train_classifier(data=datasets, out=tmp_path / "run", epochs=1, batch=8, context=True)
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["model"]["context"] is True
+    loaded = Classifier.load(tmp_path / "run")
+    assert loaded.model.config.context
+    assert loaded.probabilities(np.random.default_rng(0).normal(size=(3, 256, 3))).shape == (3, 2)
+    train_classifier(data=datasets, out=tmp_path / "tuned", epochs=1, batch=8, init=tmp_path / "run")
+    assert json.loads((tmp_path / "tuned" / "config.json").read_text())["model"]["context"] is True
 
 
 def test_training_refuses_one_category_twice(datasets, tmp_path):
@@ -320,3 +370,36 @@ def test_scene_mode_takes_the_scene_classifier_where_installed(weights, tmp_path
         (run / "model.safetensors").write_bytes(b"")
         (run / "config.json").write_text(json.dumps({"kind": "classifier"}))
         export_weights(run=run, evaluation={"accuracy": 1.0}, name="other")
+
+
+def test_auto_reports_typicality_where_the_classifier_holds_its_statistics(weights, tmp_path):
+    import shutil
+
+    from safetensors.numpy import load_file, save_file
+
+    from scarp.inference.classify import Classifier
+    from scarp.inference.completer import prepare_inputs
+    from scarp.inference.weights import sha256_of
+    from scarp.model.typicality import fit
+
+    directions = np.random.default_rng(5).normal(size=(4000, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    view = directions[directions[:, 2] < -0.2] * 0.1 + [0.02, -0.01, 1.0]
+    before = _auto(weights).complete(view, viewpoint=np.zeros(3))
+    assert before.typicality is None
+    assert before.confidence == pytest.approx(np.cbrt(before.probability * before.score * before.free_space))
+    # The same classifier with statistics of some random clouds' hidden features.
+    folder = tmp_path / "weights"
+    shutil.copytree(weights, folder)
+    classifier = Classifier.load(folder / "classifier.json")
+    hidden = classifier.model.hidden(np.random.default_rng(1).normal(size=(60, 256, 3)).astype(np.float32))
+    state = load_file(folder / "classifier.safetensors")
+    save_file({**state, **fit(hidden, np.arange(60) % 3, 3)}, folder / "classifier.safetensors")
+    card = json.loads((folder / "classifier.json").read_text())
+    (folder / "classifier.json").write_text(json.dumps({**card, "sha256": sha256_of(folder / "classifier.safetensors")}))
+    auto = _auto(folder)
+    result = auto.complete(view, viewpoint=np.zeros(3))
+    prepared = prepare_inputs([view], size=auto.input_points, view_points=auto.view_points)
+    assert result.typicality == pytest.approx(auto.classifier.assess(prepared[0].local[None])[1][0])
+    assert 0 < result.typicality <= 1 and result.category == before.category
+    assert result.confidence == pytest.approx(np.cbrt(result.typicality * result.score * result.free_space))

@@ -207,7 +207,7 @@ def test_cli_pose_json_and_canonicalize(env, tmp_path):
     done = run_scarp("pose", str(tmp_path / "a.ply"), "--json")
     record = json.loads(done.stdout)
     assert list(record) == ["file", "rotation", "quaternion", "translation", "scale", "matrix", "category",
-                            "probability", "score", "free_space", "confidence", "observed_points", "input_points"]
+                            "probability", "score", "free_space", "typicality", "confidence", "observed_points", "input_points"]
     assert record["probability"] is None  # one model and no classifier: nothing was predicted
     assert record["input_points"] == 300 and record["observed_points"] <= 300
     matrix = np.array(record["matrix"])

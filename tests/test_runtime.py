@@ -10,7 +10,7 @@ torch = pytest.importorskip("torch")
 
 from scarp.inference.weights import installed_models, read_card, read_weights, weights_folder  # noqa: E402
 from scarp.model import Scarp  # noqa: E402
-from scarp.model.classifier import CategoryClassifier  # noqa: E402
+from scarp.model.classifier import CategoryClassifier, invariant_features  # noqa: E402
 from scarp.model.config import ClassifierConfig  # noqa: E402
 from scarp.model.numpy_runtime import NumpyClassifier, NumpyScarp, farthest_point_indices  # noqa: E402
 from scarp.model.plain_constants import pose_constants  # noqa: E402
@@ -81,8 +81,9 @@ def test_the_numpy_network_is_equivariant_in_float64(head):
     assert np.linalg.det(a["rotation"]).min() > 0
 
 
-def test_the_numpy_classifier_gives_the_torch_classifiers_logits():
-    config = ClassifierConfig(categories=("a", "b", "c", "d"), widths=(16, 32), head=8, neighbours=8)
+@pytest.mark.parametrize("context", [False, True])
+def test_the_numpy_classifier_gives_the_torch_classifiers_logits(context):
+    config = ClassifierConfig(categories=("a", "b", "c", "d"), widths=(16, 32), head=8, neighbours=8, context=context)
     reference = _random(CategoryClassifier(config), seed=5).double()
     numpy_form = NumpyClassifier(config, _arrays(reference.state_dict()), dtype=np.float64)
     x = np.random.default_rng(6).normal(size=(5, 64, 3)) * [1.0, 0.5, 0.2]
@@ -101,13 +102,24 @@ def test_every_shipped_classifier_gives_the_same_probabilities_without_torch(pat
 
     card = read_card(path)
     config = ClassifierConfig.from_dict(card["config"])
+    state = read_weights(card["path"])
     reference = CategoryClassifier(config)
-    reference.load_state_dict(read_weights(card["path"]))
+    reference.load_state_dict({name: value for name, value in state.items() if not name.startswith("typical.")})
     rng = np.random.default_rng(7)
     x = rng.normal(size=(6, card.get("input_points", 256), 3)) * [1.0, 0.5, 0.2]
     with torch.no_grad():
         expected = torch.softmax(reference.eval()(torch.from_numpy(x).float()), -1).numpy()
-    np.testing.assert_allclose(Classifier.from_card(card).probabilities(x), expected, atol=1e-5)
+        hidden = reference.hidden(invariant_features(torch.from_numpy(x).float(), config.neighbours, config.context))
+    probabilities, typical = Classifier.from_card(card).assess(x)
+    np.testing.assert_allclose(probabilities, expected, atol=1e-5)
+    if "typical.means" not in state:
+        assert typical is None
+        return
+    # A naive Mahalanobis distance to the nearest class mean, from the torch form's hidden layer.
+    means, precision = state["typical.means"].double().numpy(), state["typical.precision"].double().numpy()
+    h = hidden.double().numpy()
+    d = [min((v - m) @ precision @ (v - m) for m in means) for v in h]
+    np.testing.assert_allclose(typical, np.minimum(1, float(state["typical.reference"][0]) / np.array(d)), rtol=1e-3)
 
 
 def test_farthest_point_indices_start_farthest_from_the_centroid_and_follow_a_naive_pass():

@@ -6,11 +6,12 @@ how rules that choose between them would score.
 
 The first form completes each view (camera at the origin) with the classifier's ``--top`` most
 probable categories and writes, per view and candidate, the probability, ``score``, ``free_space``,
-``agreement``, ``confidence`` and the output's CD against the truth (x10^3, over the true radius),
+``agreement``, ``typicality``, ``confidence`` and the output's CD against the truth (x10^3, over the true radius),
 beside the scan's own CD. The second prints, for rules "below a probability of T, run the N most probable
 categories and keep the best evidence (log probability + W log agreement)", the share of views
 named right, the mean of the category ratios (output / scan CD, as docs/scripts/score_views.py
-gives them) and the share of views that run more than one candidate.
+gives them) and the share of views that run more than one candidate; then the shipped rule's mean
+ratio where ``--min-confidence`` writes the scan unchanged below 0.5 and 0.6.
 """
 
 from __future__ import annotations
@@ -24,9 +25,12 @@ import numpy as np
 THRESHOLDS = (0.5, 0.8, 0.9, 0.95, 1.01)
 WEIGHTS = (0.0, 8.0, 16.0, 32.0, 1e6)
 TOPS = (2, 3)
+MIN_CONFIDENCES = (0.0, 0.5, 0.6)
 
 
 def candidates(views: str, top: int) -> list[dict]:
+    from dataclasses import replace
+
     from scarp.inference.batch import completers, written_points
     from scarp.inference.completer import prepare_inputs
     from scarp.io import read_points
@@ -40,18 +44,21 @@ def candidates(views: str, top: int) -> list[dict]:
         truths = sorted(folder.glob("*.npz"))
         clouds = [read_points(t.with_suffix(".ply")).points for t in truths]
         prepared = prepare_inputs(clouds, size=auto.input_points, view_points=auto.view_points)
-        choices = auto.candidates(auto.classifier.probabilities(np.stack([p.local for p in prepared])),
-                                  [True] * len(clouds))
+        probabilities, typical = auto.classifier.assess(np.stack([p.local for p in prepared]))
+        choices = auto.candidates(probabilities, [True] * len(clouds))
         runs = auto._run(prepared, [np.zeros(3)] * len(clouds), choices)
-        for truth, cloud, options, done in zip(truths, clouds, choices, runs):
+        typical = [None] * len(clouds) if typical is None else [float(t) for t in typical]
+        for truth, cloud, options, done, typicality in zip(truths, clouds, choices, runs, typical):
             record = np.load(truth)
             s, full = float(record["s"]), record["full"] / float(record["s"])
-            # _run returns each view's completions by category name; keep the options' order.
-            by_name = {c.category: c for c in done}
+            # _run returns each view's completions by category name; keep the options' order. The
+            # view's typicality enters each candidate's confidence, as in AutoCompleter.
+            by_name = {c.category: replace(c, typicality=typicality) for c in done}
             rows.append(dict(view=str(truth.with_suffix(".ply")), category=folder.name,
                              scan=chamfer_distance(cloud / s, full) * 1e3, candidates=[
                                  dict(category=name, probability=c.probability, score=c.score,
-                                      free_space=c.free_space, agreement=c.agreement, confidence=c.confidence,
+                                      free_space=c.free_space, agreement=c.agreement, typicality=c.typicality,
+                                      confidence=c.confidence,
                                       cd=chamfer_distance(written_points(c, cloud) / s, full) * 1e3)
                                  for name, c in ((name, by_name[name]) for name, _ in options)]))
     return rows
@@ -112,6 +119,18 @@ def main() -> None:
                 print(f"| {threshold:g} | {weight:g} | {top} | {right:.3f} | {ratio:.3f} | {extra:.2f} |")
     print("without the camera's evidence (second below 0.5, better score): named right {:.3f}, "
           "mean ratio {:.3f}".format(*summary(rows, without_evidence)))
+    shipped = with_evidence(0.9, 32.0, 3)
+    for floor in MIN_CONFIDENCES:
+        # --min-confidence: below it the scan is written unchanged, at the scan's own CD.
+        def fallback(row, floor=floor):
+            chosen = shipped(row)
+            low = chosen["confidence"] is not None and chosen["confidence"] < floor
+            return dict(chosen, cd=row["scan"]) if low else chosen
+        share = float(np.mean([(c := shipped(row))["confidence"] is not None and c["confidence"] < floor
+                               for row in rows]))
+        print(f"shipped rule, --min-confidence {floor:g}: mean ratio {summary(rows, fallback)[1]:.3f} "
+              f"(the scan written for {share:.2f} of the views)")
+
 
 if __name__ == "__main__":
     main()

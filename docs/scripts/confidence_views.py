@@ -22,7 +22,7 @@ def measures(root: str, model) -> dict[str, np.ndarray]:
     files = sorted(p for folder in sorted(Path(root).iterdir()) if folder.is_dir() for p in folder.glob("*.ply"))
     results = model.complete([read_points(p).points for p in files], viewpoint=np.zeros(3))
     return {name: np.array([np.nan if getattr(r, name) is None else getattr(r, name) for r in results])
-            for name in ("probability", "score", "free_space", "confidence")}
+            for name in ("probability", "score", "free_space", "typicality", "confidence")}
 
 
 def auroc(high: np.ndarray, low: np.ndarray) -> float:

@@ -7,7 +7,9 @@
 # folders of more datasets, one per category each (e.g. EXTRA=data/stretch, made with
 # `scarp data synth --category <c> --n 2000 --seed 5 --stretch 1.5 --out data/stretch/<c>`). BASE names the
 # folder of the generated data (default: data, i.e. data/<c>); LR, EPOCHS and MINUTES (the wall-clock
-# budget) set the fine-tune.
+# budget) set the fine-tune. INIT names its start (default weights/classifier.json; empty: a new
+# classifier), CONTEXT=1 gives a new one the neighbourhood context (`--context`). The shipped classifier:
+# `BASE=data/cls EXTRA=data/cls_wide INIT= CONTEXT=1 LR=1e-3 EPOCHS=30 MINUTES=40 RUN=runs/cls_ctx30`.
 set -euo pipefail
 run=${RUN:-runs/classifier_meshes}
 base=${BASE:-data}
@@ -19,7 +21,10 @@ done
 for split in train val; do
   for folder in ${MESHES:-data/meshes}/$split/*; do data+=(--data "$folder"); done
 done
-scarp train-classifier "${data[@]}" --out "$run" --init weights/classifier.json --lr "${LR:-3e-4}" \
+init=${INIT-weights/classifier.json}
+[ -n "$init" ] && data+=(--init "$init")
+[ "${CONTEXT:-0}" = 1 ] && data+=(--context)
+scarp train-classifier "${data[@]}" --out "$run" --lr "${LR:-3e-4}" \
   --epochs "${EPOCHS:-10}" --per-category 0 --max-minutes "${MINUTES:-30}" --stretch "${STRETCH:-1}"
 test=()
 for c in bowl bottle can mug basket plane car chair watercraft; do test+=(--data "$base/$c"); done

@@ -86,7 +86,7 @@ def pose_record(item: str, completion: Completion) -> dict:
                 translation=completion.translation.tolist(), scale=completion.scale,
                 matrix=pose_matrix(completion.rotation, completion.translation, completion.scale).tolist(),
                 category=completion.category, probability=completion.probability, score=completion.score,
-                free_space=completion.free_space, confidence=completion.confidence,
+                free_space=completion.free_space, typicality=completion.typicality, confidence=completion.confidence,
                 observed_points=int(completion.kept.sum()), input_points=len(completion.kept))
 
 
@@ -142,7 +142,7 @@ def written_points(result: Completion, cloud: np.ndarray, *, observed: bool = Tr
 LOW_CONFIDENCE = 0.5
 """Below this :attr:`~scarp.inference.completer.Completion.confidence` a completion is reported as
 doubtful: under ``--category auto``, on camera views of six shapes of none of the nine categories it
-flagged 55 % of them, on those of the held-out meshes of ``../shared/train_meshes`` 6 %
+flagged 57 % of them, on those of the held-out meshes of ``../shared/train_meshes`` 12 %
 (docs/results.md)."""
 
 
@@ -157,6 +157,8 @@ def low_confidence_note(source: str, completion: Completion, advice: str = "",
         evidence = f"probability {completion.probability:.2f}, " + evidence
     if completion.free_space is not None:
         evidence += f", free space {completion.free_space:.2f}"
+    if completion.typicality is not None:
+        evidence += f", typicality {completion.typicality:.2f}"
     return (f"{source}: low confidence {completion.confidence:.2f} ({evidence}) as {completion.category}: "
             "the object may be none of the installed categories" + (f"; {advice}" if advice else ""))
 

@@ -59,10 +59,20 @@ class Classifier:
 
     def probabilities(self, inputs: np.ndarray, batch: int = 256) -> np.ndarray:
         """Class probabilities (B, C), in :attr:`categories` order, of network inputs (B, P, 3)."""
-        from scarp.model.numpy_runtime import softmax
+        return self.assess(inputs, batch)[0]
 
-        return np.concatenate([softmax(self.model(np.asarray(inputs[k:k + batch], dtype=np.float32)).astype(np.float64),
-                                       axis=1) for k in range(0, len(inputs), batch)])
+    def assess(self, inputs: np.ndarray, batch: int = 256) -> tuple[np.ndarray, np.ndarray | None]:
+        """Class probabilities (B, C) of network inputs (B, P, 3) and how typical each is of the
+        training views, (B,) in (0, 1] (:mod:`scarp.model.typicality`; None for a classifier whose
+        weights do not hold its statistics)."""
+        from scarp.model.numpy_runtime import softmax
+        from scarp.model.typicality import typicality
+
+        hidden = np.concatenate([self.model.hidden(np.asarray(inputs[k:k + batch], dtype=np.float32))
+                                 for k in range(0, len(inputs), batch)])
+        probabilities = softmax(self.model.logits(hidden).astype(np.float64), axis=1)
+        statistics = self.model.statistics
+        return probabilities, None if statistics is None else typicality(hidden, statistics)
 
 
 def classifier_card(path: str | os.PathLike) -> dict:
@@ -177,12 +187,14 @@ class AutoCompleter:
             return self._complete(points, viewpoint)
 
     def _complete(self, points, viewpoint):
+        from dataclasses import replace
+
         from scarp.inference.completer import prepare_inputs, viewpoints_of
 
         single = isinstance(points, np.ndarray) and points.ndim == 2
         clouds = [points] if single else list(points)
         prepared = prepare_inputs(clouds, size=self.input_points, view_points=self.view_points, clean=self.clean)
-        probabilities = self.classifier.probabilities(np.stack([p.local for p in prepared]))
+        probabilities, typical = self.classifier.assess(np.stack([p.local for p in prepared]))
         viewpoints = viewpoints_of(viewpoint, len(clouds))
         first = self._run(prepared, viewpoints, [options[:1] for options in self.candidates(probabilities)])
         # Whether the camera's evidence applies is a matter of the view alone: the first completion tells.
@@ -195,6 +207,8 @@ class AutoCompleter:
                 best.append(max(runs, key=lambda c: evidence(c.probability, c.agreement)))
             else:
                 best.append(max(runs, key=lambda c: c.score))
+        if typical is not None:
+            best = [replace(c, typicality=float(t)) for c, t in zip(best, typical)]
         return best[0] if single else best
 
     def _run(self, prepared, viewpoints, choices) -> list[list]:

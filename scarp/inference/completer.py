@@ -109,6 +109,8 @@ class Completion:
             those the cleaning dropped but that are not isolated, off the support
             (:attr:`scarp.geometry.Cleaned.surface`); what ``scarp complete`` writes after the
             completion. None: as ``kept``.
+        typicality: under ``--category auto``, how typical the view is of the classifier's
+            training views, in (0, 1] (:mod:`scarp.model.typicality`), else None.
     """
 
     points: np.ndarray
@@ -124,6 +126,7 @@ class Completion:
     observed: np.ndarray | None = None
     free_space: float | None = None
     surface: np.ndarray | None = None
+    typicality: float | None = None
 
     @property
     def agreement(self) -> float | None:
@@ -134,12 +137,14 @@ class Completion:
     @property
     def confidence(self) -> float | None:
         """How far the completion can be trusted, in [0, 1]: the geometric mean of :attr:`score`,
-        :attr:`free_space` and, under ``--category auto``, :attr:`probability` (where the category
-        was given, of the first two: :attr:`agreement`); None where no viewpoint applied. A view of
-        an object of none of the installed categories tends to score low; the probability is in it
-        because ``auto`` picks its candidate by agreement (docs/results.md)."""
+        :attr:`free_space` and, under ``--category auto``, :attr:`typicality` (or, for a classifier
+        without its statistics, :attr:`probability`; where the category was given, of the first
+        two: :attr:`agreement`); None where no viewpoint applied. A view of an object of none of the
+        installed categories tends to score low (docs/results.md)."""
         if self.free_space is None:
             return None
+        if self.typicality is not None:
+            return float(np.cbrt(self.typicality * self.score * self.free_space))
         if self.probability is None:
             return self.agreement
         return float(np.cbrt(self.probability * self.score * self.free_space))

@@ -6,9 +6,10 @@ centroid, the absolute values of its coordinates along the principal axes
 (the sign of an axis is arbitrary, so only magnitudes are kept), the shape
 of its neighbourhood (normalised local eigenvalues, local size) and the
 alignment of its local normal with the principal axes, plus the cloud's own
-normalised principal variances. :class:`CategoryClassifier` is a PointNet on
-those features: a shared MLP, max and mean pooling, and a head giving one
-logit per category. Being invariant by construction, it needs no rotation
+normalised principal variances; with ``context``, :func:`context_features`
+adds what the point's neighbourhood holds. :class:`CategoryClassifier` is a
+PointNet on those features: a shared MLP, max and mean pooling, and a head
+giving one logit per category. Being invariant by construction, it needs no rotation
 augmentation and no pose.
 """
 
@@ -20,20 +21,47 @@ from torch import nn
 from scarp.model.config import ClassifierConfig
 
 FEATURES = 14
-"""Features per point of :func:`invariant_features`."""
+"""Features per point of :func:`invariant_features` without context."""
+
+CONTEXT = 5
+"""With context, :func:`context_features` gives this many times the features."""
 
 
-def invariant_features(points: torch.Tensor, neighbours: int = 16) -> torch.Tensor:
+def feature_count(config: ClassifierConfig) -> int:
+    """Features per point that a classifier of ``config`` takes."""
+    return FEATURES * (CONTEXT if config.context else 1)
+
+
+def context_features(features: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
+    """Each point's features joined by what its neighbourhood holds, so that a per-point MLP sees
+    parts larger than one neighbourhood (a handle's ring, a rim's edge).
+
+    Args:
+        features: (B, P, F) per-point features.
+        index: (B, P, K) each point's neighbours (itself included).
+
+    Returns:
+        (B, P, 5F): the features, their mean, maximum and minimum over the neighbourhood, and the
+        mean over the neighbourhood of those means (two rings).
+    """
+    rows = torch.arange(len(features))[:, None, None]
+    near = features[rows, index]
+    mean = near.mean(dim=2)
+    return torch.cat([features, mean, near.amax(dim=2), near.amin(dim=2), mean[rows, index].mean(dim=2)], dim=-1)
+
+
+def invariant_features(points: torch.Tensor, neighbours: int = 16, context: bool = False) -> torch.Tensor:
     """Per-point features unchanged by a similarity transform of the cloud.
 
     Args:
         points: (B, P, 3) clouds, P > ``neighbours``; any position and scale.
         neighbours: points of each local neighbourhood (the point itself included).
+        context: join each point's features by its neighbourhood's (:func:`context_features`).
 
     Returns:
         (B, P, 14): radius, |principal coordinates| (3), local eigenvalues / their sum (3),
         local RMS size, |local normal · principal axes| (3), global eigenvalues / their sum (3);
-        lengths in units of the cloud's RMS radius.
+        lengths in units of the cloud's RMS radius. With ``context``, (B, P, 70).
     """
     x = points - points.mean(dim=1, keepdim=True)
     x = x / x.square().sum(-1).mean(-1).sqrt().clamp_min(1e-12)[:, None, None]
@@ -48,8 +76,9 @@ def invariant_features(points: torch.Tensor, neighbours: int = 16) -> torch.Tens
     normal = local_axes[..., 0]
     alignment = (normal @ axes).abs()
     spread = (variances / variances.sum(-1, keepdim=True))[:, None].expand(-1, x.shape[1], -1)
-    return torch.cat([x.norm(dim=-1, keepdim=True), principal, local_variances / total.clamp_min(1e-12),
-                      total.sqrt(), alignment, spread], dim=-1)
+    features = torch.cat([x.norm(dim=-1, keepdim=True), principal, local_variances / total.clamp_min(1e-12),
+                          total.sqrt(), alignment, spread], dim=-1)
+    return context_features(features, index) if context else features
 
 
 class CategoryClassifier(nn.Module):
@@ -59,8 +88,8 @@ class CategoryClassifier(nn.Module):
         super().__init__()
         self.config = config
         # Standardises the features, whose ranges differ by orders of magnitude.
-        self.scale = nn.BatchNorm1d(FEATURES)
-        layers, width = [], FEATURES
+        self.scale = nn.BatchNorm1d(feature_count(config))
+        layers, width = [], feature_count(config)
         for out in config.widths:
             layers += [nn.Linear(width, out), nn.ReLU()]
             width = out
@@ -70,11 +99,16 @@ class CategoryClassifier(nn.Module):
 
     def forward(self, points: torch.Tensor) -> torch.Tensor:
         """Logits (B, C) of clouds ``points``: (B, P, 3)."""
-        features = invariant_features(points, self.config.neighbours)
+        features = invariant_features(points, self.config.neighbours, self.config.context)
         return self.classify(features)
 
     def classify(self, features: torch.Tensor) -> torch.Tensor:
-        """Logits (B, C) from precomputed ``features``: (B, P, 14)."""
+        """Logits (B, C) from precomputed ``features``: (B, P, F), F = :func:`feature_count`."""
+        return self.head[2:](self.hidden(features))
+
+    def hidden(self, features: torch.Tensor) -> torch.Tensor:
+        """The head's hidden layer (B, ``config.head``) of ``features`` (B, P, F): what
+        :mod:`scarp.model.typicality` measures."""
         b, p, f = features.shape
-        hidden = self.points(self.scale(features.reshape(b * p, f)).reshape(b, p, f))
-        return self.head(torch.cat([hidden.amax(dim=1), hidden.mean(dim=1)], dim=-1))
+        per_point = self.points(self.scale(features.reshape(b * p, f)).reshape(b, p, f))
+        return self.head[:2](torch.cat([per_point.amax(dim=1), per_point.mean(dim=1)], dim=-1))

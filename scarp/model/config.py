@@ -77,12 +77,15 @@ class ClassifierConfig:
         widths: the shared per-point MLP's layer widths.
         head: the hidden width of the head.
         neighbours: points of each local neighbourhood of :func:`invariant_features`.
+        context: whether each point's features are joined by their mean, maximum and minimum over
+            its neighbourhood and the mean of its neighbours' means (:func:`context_features`).
     """
 
     categories: tuple[str, ...]
     widths: tuple[int, ...] = (64, 128, 256)
     head: int = 128
     neighbours: int = field(default=16)
+    context: bool = False
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -352,8 +352,9 @@ def rotation_from_frame(frame: np.ndarray) -> np.ndarray:
     return u @ vt
 
 
-def invariant_features(points: np.ndarray, neighbours: int = 16) -> np.ndarray:
-    """:func:`scarp.model.classifier.invariant_features`: (B, P, 3) → (B, P, 14)."""
+def invariant_features(points: np.ndarray, neighbours: int = 16, context: bool = False) -> np.ndarray:
+    """:func:`scarp.model.classifier.invariant_features`: (B, P, 3) → (B, P, 14), or (B, P, 70)
+    with ``context``."""
     x = points - points.mean(axis=1, keepdims=True)
     x = x / np.maximum(np.sqrt((x ** 2).sum(-1).mean(-1)), 1e-12)[:, None, None]
     variances, axes = np.linalg.eigh(x.transpose(0, 2, 1) @ x / x.shape[1])
@@ -366,8 +367,13 @@ def invariant_features(points: np.ndarray, neighbours: int = 16) -> np.ndarray:
     total = local_variances.sum(-1, keepdims=True)
     alignment = np.abs(local_axes[..., 0] @ axes)
     spread = np.broadcast_to((variances / variances.sum(-1, keepdims=True))[:, None], x.shape)
-    return np.concatenate([np.linalg.norm(x, axis=-1, keepdims=True), principal,
-                           local_variances / np.maximum(total, 1e-12), np.sqrt(total), alignment, spread], axis=-1)
+    features = np.concatenate([np.linalg.norm(x, axis=-1, keepdims=True), principal,
+                               local_variances / np.maximum(total, 1e-12), np.sqrt(total), alignment, spread], axis=-1)
+    if not context:
+        return features
+    near = _gather(features, index)
+    mean = near.mean(axis=2)
+    return np.concatenate([features, mean, near.max(axis=2), near.min(axis=2), _gather(mean, index).mean(axis=2)], axis=-1)
 
 
 class NumpyClassifier:
@@ -375,23 +381,39 @@ class NumpyClassifier:
 
     Args:
         config: its sizes and categories.
-        state: its state dict, arrays by name.
+        state: its state dict, arrays by name, and the :mod:`scarp.model.typicality` statistics
+            where the weights file holds them.
         dtype: float32 or float64.
+
+    Attributes:
+        statistics: those statistics, or None (a classifier trained before they were kept).
     """
 
     def __init__(self, config: ClassifierConfig, state: dict[str, np.ndarray], dtype=np.float32):
+        from scarp.model.typicality import PREFIX
+
         self.config = config
         arrays = _Arrays(state, np.dtype(dtype))
         self.scale = _batch_norm(arrays, "scale")
         self.points = [_linear(arrays, f"points.{2 * k}") for k in range(len(config.widths))]
         self.head = [_linear(arrays, "head.0"), _linear(arrays, "head.3")]
         self.dtype = arrays.dtype
+        self.statistics = {k: np.asarray(v) for k, v in state.items() if k.startswith(PREFIX)} or None
         _probe(lambda: self(_PROBE[: 2 * config.neighbours][None]), (1, len(config.categories)), None)
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
+        return self.logits(self.hidden(points))
+
+    def hidden(self, points: np.ndarray) -> np.ndarray:
+        """The head's hidden layer (B, ``config.head``) of clouds ``points`` (B, P, 3)."""
         scale, shift = self.scale
-        hidden = invariant_features(np.asarray(points, dtype=self.dtype), self.config.neighbours) * scale + shift
+        hidden = invariant_features(np.asarray(points, dtype=self.dtype), self.config.neighbours,
+                                    self.config.context) * scale + shift
         for layer in self.points:
             hidden = np.maximum(_apply(hidden, layer), 0)
         pooled = np.concatenate([hidden.max(axis=1), hidden.mean(axis=1)], axis=-1)
-        return _apply(np.maximum(_apply(pooled, self.head[0]), 0), self.head[1])
+        return np.maximum(_apply(pooled, self.head[0]), 0)
+
+    def logits(self, hidden: np.ndarray) -> np.ndarray:
+        """Logits (B, C) of :meth:`hidden`'s (B, H)."""
+        return _apply(hidden, self.head[1])

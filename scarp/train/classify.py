@@ -5,7 +5,8 @@ by ``scarp data synth``), exactly as :func:`scarp.inference.prepare_input`
 makes them at inference, so the classifier sees what ``scarp complete``
 feeds it. A run folder holds ``config.json``, ``log.jsonl`` (one line per
 epoch, validation accuracy included) and ``model.safetensors``, the weights
-of the epoch with the best validation accuracy.
+of the epoch with the best validation accuracy and the statistics of its
+training views' hidden features (:mod:`scarp.model.typicality`).
 """
 
 from __future__ import annotations
@@ -45,13 +46,14 @@ def _features(model, inputs: np.ndarray, batch: int = 256):
     from scarp.model.classifier import invariant_features
 
     with torch.no_grad():
-        return torch.cat([invariant_features(torch.from_numpy(inputs[k:k + batch]), model.config.neighbours)
+        return torch.cat([invariant_features(torch.from_numpy(inputs[k:k + batch]), model.config.neighbours,
+                                             model.config.context)
                           for k in range(0, len(inputs), batch)])
 
 
 def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int = 30, max_minutes: float = 30.0,
                      per_category: int = 4800, batch: int = 128, lr: float = 1e-3, seed: int = 0,
-                     init: str | os.PathLike | None = None, stretch: float = 1.0,
+                     init: str | os.PathLike | None = None, stretch: float = 1.0, context: bool = False,
                      progress: Callable[[int, dict], None] | None = None) -> dict:
     """Train a :class:`~scarp.model.classifier.CategoryClassifier` on several datasets.
 
@@ -68,6 +70,8 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
         stretch: above 1, each training view is scaled anew in every epoch by up to this factor (or
             its inverse) along three random orthogonal axes before its features are computed: the
             anisotropic augmentation of ``scarp data synth --stretch``, here on the views themselves.
+        context: a new classifier joins each point's features by its neighbourhood's
+            (:class:`~scarp.model.config.ClassifierConfig`); a fine-tune keeps its start's.
         progress: called with (epoch, row) after every epoch.
 
     Returns:
@@ -92,7 +96,7 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
     run.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(seed)
     start = _initial_classifier(init, categories) if init else None
-    config = ClassifierConfig(categories=tuple(categories)) if start is None else start[0]
+    config = ClassifierConfig(categories=tuple(categories), context=context) if start is None else start[0]
     categories = list(config.categories)
     model = CategoryClassifier(config)
     if start is not None:
@@ -159,7 +163,25 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
                 save()
             if row["minutes"] >= max_minutes:
                 break
+    _keep_statistics(model, run / "model.safetensors", train_features, train_labels.numpy())
     return best
+
+
+def _keep_statistics(model, path: Path, features, labels: np.ndarray, batch: int = 512) -> None:
+    """Add the :mod:`scarp.model.typicality` statistics of the training views' ``features`` (N, P, F)
+    under the weights saved at ``path`` (the best epoch's) to that file."""
+    import torch
+    from safetensors.torch import load_file, save_file
+
+    from scarp.model.typicality import fit
+
+    state = load_file(str(path))
+    model.load_state_dict(state)
+    model.eval()
+    with torch.no_grad():
+        hidden = torch.cat([model.hidden(features[k:k + batch]) for k in range(0, len(features), batch)])
+    statistics = fit(hidden.numpy(), labels, len(model.config.categories))
+    save_file({**state, **{name: torch.from_numpy(value) for name, value in statistics.items()}}, str(path))
 
 
 def _stretched(views: np.ndarray, stretch: float, rng: np.random.Generator) -> np.ndarray:
@@ -180,13 +202,15 @@ def _initial_classifier(source: str | os.PathLike, categories: list[str]):
 
     from scarp.inference.classify import classifier_card, classifier_config
     from scarp.inference.weights import read_weights, sha256_of
+    from scarp.model.typicality import PREFIX
 
     card = classifier_card(source)
     config = classifier_config(card)
     if sorted(config.categories) != sorted(categories):
         raise ScarpError(f"--init {source}: knows {', '.join(config.categories)}, but the data holds "
                          f"{', '.join(categories)}; give one dataset or more of each of its categories")
-    state = {name: tensor.to(torch.float32) for name, tensor in read_weights(card["path"]).items()}
+    state = {name: tensor.to(torch.float32) for name, tensor in read_weights(card["path"]).items()
+             if not name.startswith(PREFIX)}
     return config, state, card.get("sha256") or sha256_of(card["path"])
 
 
