@@ -122,15 +122,14 @@ def main() -> None:
     shipped = with_evidence(0.9, 32.0, 3)
     for floor in MIN_CONFIDENCES:
         # --min-confidence: below it the scan is written unchanged, at the scan's own CD.
-        def fallback(row, floor=floor):
+        def fallback(row: dict, floor: float = floor) -> dict:
             chosen = shipped(row)
             low = chosen["confidence"] is not None and chosen["confidence"] < floor
-            return dict(chosen, cd=row["scan"]) if low else chosen
-        share = float(np.mean([(c := shipped(row))["confidence"] is not None and c["confidence"] < floor
-                               for row in rows]))
+            return dict(chosen, cd=row["scan"], low=True) if low else chosen
+
+        share = float(np.mean([fallback(row).get("low", False) for row in rows]))
         print(f"shipped rule, --min-confidence {floor:g}: mean ratio {summary(rows, fallback)[1]:.3f} "
               f"(the scan written for {share:.2f} of the views)")
-
 
 if __name__ == "__main__":
     main()
