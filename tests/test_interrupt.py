@@ -72,3 +72,14 @@ def test_a_worker_told_to_stop_between_batches_exits_without_a_traceback():
             "os.kill(os.getpid(), signal.SIGTERM)\ntime.sleep(5)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert done.returncode == 130 and done.stderr == ""
+
+
+def test_a_worker_told_to_stop_in_a_batch_exits_even_where_the_interrupt_is_swallowed(tmp_path):
+    # SIGTERM in a batch raises KeyboardInterrupt; code that swallows it must not send the worker back for more.
+    code = ("import os, signal\nfrom scarp.inference import files\nsignal.signal(signal.SIGTERM, files._interrupt)\n"
+            "def swallow(*args, **kwargs):\n"
+            "    try:\n        os.kill(os.getpid(), signal.SIGTERM)\n    except KeyboardInterrupt:\n        pass\n"
+            "files.complete_batch = swallow\nfiles._worker_models[()] = None\n"
+            "files._worker_batch(([], [], {}, {}))\nprint('went back for more work')")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 130 and "went back" not in done.stdout

@@ -234,12 +234,15 @@ def _start_worker(threads: int) -> None:
 
 
 _busy = False
+_stopping = False
 
 
 def _interrupt(signum, frame) -> None:
+    global _stopping
     # Between batches a worker has nothing to clean up; in one, unwinding removes what it was writing.
     if not _busy:
         os._exit(130)
+    _stopping = True
     raise KeyboardInterrupt
 
 
@@ -259,6 +262,11 @@ def _worker_batch(task: tuple) -> Summary:
         os._exit(130)
     finally:
         _busy = False
+        # Code that swallows exceptions (a __del__, a C callback) can lose the interrupt; a worker
+        # told to stop must still never wait for more work, as the pool holds the task queue's lock
+        # and waits for it to end.
+        if _stopping:
+            os._exit(130)
     return summary
 
 
