@@ -6,7 +6,8 @@
 # Quaternius and Kenney meshes are y-up but the Realistic Car Pack; the bigym groceries and the LIBERO
 # mug are y-up too (their long or round axis is y in the file). Fronts (+x) were checked in pictures:
 # the Kenney chairs face +y, the Quaternius boats, cars and the small plane -y, and are turned to +x.
-# Writes $OUT/<split>/<category> (OUT=data/meshes by default) for the CATEGORIES given (default: all).
+# Writes $OUT/<split>/<category> (OUT=data/meshes by default) for the CATEGORIES given (default: all);
+# SEED (default 1) draws the poses, DEFORM (default 0) bends each view's mesh (`--deform`).
 set -euo pipefail
 shared=${SHARED:-../shared}
 out=${OUT:-data/meshes}
@@ -30,7 +31,7 @@ for split in train val; do
     views=$(( (train_views + n - 1) / n ))
     [ "$split" = val ] && views=40
     scarp data from-meshes "$links/$split/$c" --category $c --out $out/$split/$c --split $split \
-      --views $views --seed 1 --noise 0.003 --dropout 0.1 --flying 0.2 --stray 0.03 --stretch 1.3 \
+      --views $views --seed ${SEED:-1} --noise 0.003 --dropout 0.1 --flying 0.2 --stray 0.03 --stretch 1.3 --deform ${DEFORM:-0} \
       --y-up 'quaternius_basic_*' --y-up 'quaternius_transport_*' --y-up 'quaternius_small_*' \
       --y-up 'quaternius_2017_*' --y-up 'quaternius_boat*' --y-up 'quaternius_lifeboat*' --y-up 'kenney_*' \
       --y-up 'bigym_*' --y-up 'libero_*' --turn 'kenney_*=-90' --turn 'quaternius_boat*=90' \

@@ -6,7 +6,8 @@
 # n=6000/20000 datasets' test shapes: a shape's split follows from its seed alone); EXTRA names
 # folders of more datasets, one per category each (e.g. EXTRA=data/stretch, made with
 # `scarp data synth --category <c> --n 2000 --seed 5 --stretch 1.5 --out data/stretch/<c>`). BASE names the
-# folder of the generated data (default: data, i.e. data/<c>); LR, EPOCHS and MINUTES (the wall-clock
+# folder of the generated data (default: data, i.e. data/<c>); MESHES the folders of mesh views (default:
+# data/meshes; several, space-separated, all join); LR, EPOCHS and MINUTES (the wall-clock
 # budget) set the fine-tune. INIT names its start (default weights/classifier.json; empty: a new
 # classifier), CONTEXT=1 gives a new one the neighbourhood context (`--context`). The shipped classifier:
 # `BASE=data/cls EXTRA=data/cls_wide INIT= CONTEXT=1 LR=1e-3 EPOCHS=30 MINUTES=40 RUN=runs/cls_ctx30`.
@@ -18,8 +19,10 @@ for c in bowl bottle can mug basket plane car chair watercraft; do
   data+=(--data "$base/$c")
   for extra in ${EXTRA:-}; do data+=(--data "$extra/$c"); done
 done
-for split in train val; do
-  for folder in ${MESHES:-data/meshes}/$split/*; do data+=(--data "$folder"); done
+for meshes in ${MESHES:-data/meshes}; do
+  for split in train val; do
+    for folder in $meshes/$split/*; do data+=(--data "$folder"); done
+  done
 done
 init=${INIT-weights/classifier.json}
 [ -n "$init" ] && data+=(--init "$init")
