@@ -152,6 +152,8 @@ def train_classifier_command(
     init: Annotated[Optional[str], typer.Option("--init", help="Fine-tune this classifier (a card, e.g. weights/classifier.json, or a run folder) instead of starting from random weights.")] = None,
     stretch: Annotated[float, typer.Option("--stretch", help="Scale each training view anew every epoch by up to this factor (or its inverse) along three random orthogonal axes; 1: off.")] = 1.0,
     context: Annotated[bool, typer.Option("--context", help="A new classifier joins each point's features by the mean, maximum and minimum over its neighbourhood (a fine-tune keeps its start's).")] = False,
+    input_points: Annotated[int, typer.Option("--input-points", help="Points of each prepared view that the classifier takes (`scarp complete` draws them from the cleaned cloud as for the models).")] = 256,
+    graph: Annotated[Optional[list[int]], typer.Option("--graph", help="A shared layer (0: the first) of a new classifier that also adds a learnt projection of its input's mean over each point's neighbourhood, a graph convolution (repeat for more; a fine-tune keeps its start's).")] = None,
 ) -> None:
     """Train the category classifier that lets `--category auto` run one model per file.
 
@@ -164,7 +166,8 @@ def train_classifier_command(
     with counting_progress("epoch") as progress:
         task = progress.add_task("epoch", total=epochs)
         best = train_classifier(data=data, out=out, epochs=epochs, max_minutes=max_minutes, per_category=per_category,
-                                seed=seed, lr=lr, init=init, stretch=stretch, context=context,
+                                seed=seed, lr=lr, init=init, stretch=stretch, context=context, graph=graph or (),
+                                input_points=input_points,
                                 progress=lambda epoch, row: progress.update(task, completed=epoch))
     say(f"epoch {best['epoch']}: validation accuracy {best['val_accuracy']:.4f}; model in {out}/model.safetensors")
 

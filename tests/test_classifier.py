@@ -9,7 +9,10 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("e3nn")
 
 from conftest import run_scarp  # noqa: E402
-from scarp.model.classifier import CategoryClassifier, context_features, invariant_features  # noqa: E402
+from scarp.errors import ScarpError  # noqa: E402
+from scarp.inference.weights import read_weights  # noqa: E402
+from scarp.model.classifier import (CategoryClassifier, context_features, invariant_features,  # noqa: E402
+                                    neighbourhood_mean)
 from scarp.model.config import ClassifierConfig  # noqa: E402
 
 
@@ -73,14 +76,49 @@ def test_context_features_do_not_depend_on_the_order_of_the_neighbours(rng):
     assert torch.allclose(context_features(features, index), context_features(features, shuffled))
 
 
-@pytest.mark.parametrize("context", [False, True])
-def test_classifier_logits_are_invariant_in_float64(rng, context):
+@pytest.mark.parametrize("context, graph", [(False, ()), (True, ()), (True, (1,)), (False, (0, 2))])
+def test_classifier_logits_are_invariant_in_float64(rng, context, graph):
     torch.manual_seed(0)
-    model = CategoryClassifier(ClassifierConfig(categories=("mug", "bowl", "can"), context=context)).double().eval()
+    config = ClassifierConfig(categories=("mug", "bowl", "can"), context=context, graph=graph)
+    model = CategoryClassifier(config).double().eval()
     x = torch.from_numpy(_cloud(rng)[None])
     r, s, t = _similarity(rng)
     moved = s * x @ torch.from_numpy(r).T + torch.from_numpy(t)
     assert torch.allclose(model(x), model(moved), atol=1e-8)
+
+
+def test_neighbourhood_mean_against_a_naive_loop(rng):
+    values = torch.from_numpy(rng.normal(size=(2, 12, 5)))
+    index = torch.from_numpy(rng.integers(0, 12, size=(2, 12, 4))).to(torch.int32)
+    expected = np.array([[values[b, index[b, i].long()].numpy().mean(axis=0) for i in range(12)] for b in range(2)])
+    np.testing.assert_allclose(neighbourhood_mean(values, index).numpy(), expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("graph", [(), (1,), (2,)])
+def test_pooling_some_points_equals_pooling_them_after_every_layer(rng, graph):
+    torch.manual_seed(1)
+    model = CategoryClassifier(ClassifierConfig(categories=("mug", "bowl"), widths=(8, 16, 32), head=8,
+                                                context=True, graph=graph)).double().eval()
+    features, index = invariant_features(torch.from_numpy(_cloud(rng)[None]), 16, True, with_index=True)
+    keep = torch.from_numpy(rng.permutation(features.shape[1])[:50])
+    # Naive: every layer on every point, then the pooling of the kept points alone.
+    x = model.scale(features[0]).unsqueeze(0)
+    for k in range(3):
+        y = model.points[2 * k](x)
+        if k in graph:
+            y = y + model.graph[str(k)](torch.stack([x[0, row.long()].mean(dim=0) for row in index[0]])[None])
+        x = torch.relu(y)
+    x = x[:, keep]
+    expected = model.head[:2](torch.cat([x.amax(dim=1), x.mean(dim=1)], dim=-1))
+    assert torch.allclose(model.hidden(features, index, keep), expected, atol=1e-12)
+
+
+def test_graph_layers_need_the_neighbourhoods_and_must_exist():
+    with pytest.raises(ScarpError, match="graph \\[3\\]: must name distinct shared layers, 0 to 2"):
+        ClassifierConfig(categories=("a", "b"), graph=(3,))
+    model = CategoryClassifier(ClassifierConfig(categories=("a", "b"), graph=(1,)))
+    with pytest.raises(ScarpError, match="need the neighbourhoods"):
+        model.hidden(torch.zeros(1, 32, 14))
 
 
 @pytest.fixture(scope="module")
@@ -181,6 +219,9 @@ def test_training_with_stretch_records_it_and_refuses_a_shrink(datasets, tmp_pat
     with pytest.raises(ScarpError, match="--stretch 0.5: must be at least 1"):
         train_classifier(data=datasets, out=tmp_path / "other", stretch=0.5)
     assert not (tmp_path / "other").exists()
+    with pytest.raises(ScarpError, match="graph \\[1, 1\\]: must name distinct shared layers"):
+        train_classifier(data=datasets, out=tmp_path / "other", graph=(1, 1))
+    assert not (tmp_path / "other").exists()
 
 
 def test_a_context_classifier_trains_and_its_fine_tune_keeps_the_context(datasets, tmp_path):
@@ -194,6 +235,28 @@ def test_a_context_classifier_trains_and_its_fine_tune_keeps_the_context(dataset
     assert loaded.probabilities(np.random.default_rng(0).normal(size=(3, 256, 3))).shape == (3, 2)
     train_classifier(data=datasets, out=tmp_path / "tuned", epochs=1, batch=8, init=tmp_path / "run")
     assert json.loads((tmp_path / "tuned" / "config.json").read_text())["model"]["context"] is True
+
+
+def test_a_graph_classifier_trains_loads_and_keeps_its_graph_in_a_fine_tune(datasets, tmp_path):
+    from scarp.inference.classify import Classifier
+    from scarp.train.classify import train_classifier
+
+    train_classifier(data=datasets, out=tmp_path / "run", epochs=1, batch=8, context=True, graph=(1,))
+    loaded = Classifier.load(tmp_path / "run")
+    assert loaded.model.config.graph == (1,)
+    assert "typical.means" in read_weights(tmp_path / "run" / "model.safetensors")
+    assert loaded.probabilities(np.random.default_rng(0).normal(size=(3, 256, 3))).shape == (3, 2)
+    train_classifier(data=datasets, out=tmp_path / "tuned", epochs=1, batch=8, init=tmp_path / "run")
+    assert json.loads((tmp_path / "tuned" / "config.json").read_text())["model"]["graph"] == [1]
+
+
+def test_a_classifier_trains_on_the_input_size_it_is_given(datasets, tmp_path):
+    from scarp.inference.classify import Classifier
+    from scarp.train.classify import train_classifier
+
+    train_classifier(data=datasets, out=tmp_path / "run", epochs=1, batch=8, input_points=96)
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["input_points"] == 96
+    assert Classifier.load(tmp_path / "run").input_points == 96
 
 
 def test_training_refuses_one_category_twice(datasets, tmp_path):
@@ -303,6 +366,27 @@ def test_auto_completion_is_the_chosen_models_own(weights):
     own = Completer.load(weights / f"{result.category}.json").complete(x)
     np.testing.assert_allclose(result.points, own.points, atol=1e-9)
     assert len(auto.complete([x, x[::-1]])) == 2
+
+
+def test_a_classifier_of_more_points_than_the_models_gets_its_own_draw(weights, tmp_path):
+    import shutil
+
+    from scarp.inference.classify import AutoCompleter, Classifier
+    from scarp.inference.completer import prepare_input
+    from scarp.inference.weights import installed_models
+
+    for name in ("mug.json", "mug.safetensors", "bowl.json", "bowl.safetensors", "classifier.safetensors"):
+        shutil.copy(weights / name, tmp_path / name)
+    card = json.loads((weights / "classifier.json").read_text())
+    (tmp_path / "classifier.json").write_text(json.dumps(dict(card, input_points=128)))
+    classifier = Classifier.load(tmp_path / "classifier.json")
+    auto = AutoCompleter(classifier, {c["category"]: c for c in installed_models(tmp_path)})
+    x = np.random.default_rng(4).normal(size=(500, 3)) * [0.05, 0.03, 0.02]
+    prepared = prepare_input(x, size=auto.input_points, view_points=auto.view_points)
+    assert auto.input_points == 64 and prepared.local.shape == (64, 3)
+    expected = auto.candidates(classifier.probabilities(prepared.sampled(128)[None]))[0]
+    result = auto.complete(x, viewpoint=None)
+    assert result.probability == pytest.approx(dict(expected)[result.category])
 
 
 def test_each_category_runs_its_own_weights_loaded_once(weights):

@@ -108,6 +108,21 @@ def test_clouds_prepared_together_are_prepared_as_alone():
     assert together[2].local.shape == (128, 3)  # fewer points than the network takes: some repeat
 
 
+def test_a_prepared_cloud_drawn_at_another_size_is_drawn_as_at_that_size():
+    from scarp.inference.completer import prepare_input
+
+    cloud = _cloud(15, 900)
+    prepared = prepare_input(cloud, size=128, view_points=1024)
+    assert prepared.sampled(128) is prepared.local
+    for size in (256, 2000):
+        np.testing.assert_array_equal(prepared.sampled(size), prepare_input(cloud, size=size, view_points=1024).local)
+    # Naive: every drawn point is one of the cleaned points, normalised as local is.
+    normalised = ((prepared.points - prepared.centre) / prepared.extent).astype(np.float32)
+    drawn = prepared.sampled(256)
+    assert drawn.dtype == np.float32 and drawn.shape == (256, 3)
+    assert all((normalised == row).all(axis=1).any() for row in drawn)
+
+
 def test_batches_and_sizes(env):
     completer = Completer.from_pretrained("mug")
     results = completer.complete([_cloud(2, 64), _cloud(3, 1000)])

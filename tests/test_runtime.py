@@ -81,9 +81,10 @@ def test_the_numpy_network_is_equivariant_in_float64(head):
     assert np.linalg.det(a["rotation"]).min() > 0
 
 
-@pytest.mark.parametrize("context", [False, True])
-def test_the_numpy_classifier_gives_the_torch_classifiers_logits(context):
-    config = ClassifierConfig(categories=("a", "b", "c", "d"), widths=(16, 32), head=8, neighbours=8, context=context)
+@pytest.mark.parametrize("context, graph", [(False, ()), (True, ()), (True, (1,)), (False, (0, 1))])
+def test_the_numpy_classifier_gives_the_torch_classifiers_logits(context, graph):
+    config = ClassifierConfig(categories=("a", "b", "c", "d"), widths=(16, 32), head=8, neighbours=8, context=context,
+                              graph=graph)
     reference = _random(CategoryClassifier(config), seed=5).double()
     numpy_form = NumpyClassifier(config, _arrays(reference.state_dict()), dtype=np.float64)
     x = np.random.default_rng(6).normal(size=(5, 64, 3)) * [1.0, 0.5, 0.2]
@@ -109,7 +110,8 @@ def test_every_shipped_classifier_gives_the_same_probabilities_without_torch(pat
     x = rng.normal(size=(6, card.get("input_points", 256), 3)) * [1.0, 0.5, 0.2]
     with torch.no_grad():
         expected = torch.softmax(reference.eval()(torch.from_numpy(x).float()), -1).numpy()
-        hidden = reference.hidden(invariant_features(torch.from_numpy(x).float(), config.neighbours, config.context))
+        hidden = reference.hidden(*invariant_features(torch.from_numpy(x).float(), config.neighbours, config.context,
+                                                      with_index=True))
     probabilities, typical = Classifier.from_card(card).assess(x)
     np.testing.assert_allclose(probabilities, expected, atol=1e-5)
     if "typical.means" not in state:

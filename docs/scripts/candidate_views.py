@@ -44,7 +44,8 @@ def candidates(views: str, top: int) -> list[dict]:
         truths = sorted(folder.glob("*.npz"))
         clouds = [read_points(t.with_suffix(".ply")).points for t in truths]
         prepared = prepare_inputs(clouds, size=auto.input_points, view_points=auto.view_points)
-        probabilities, typical = auto.classifier.assess(np.stack([p.local for p in prepared]))
+        inputs = np.stack([p.sampled(auto.classifier.input_points) for p in prepared])
+        probabilities, typical = auto.classifier.assess(inputs)
         choices = auto.candidates(probabilities, [True] * len(clouds))
         runs = auto._run(prepared, [np.zeros(3)] * len(clouds), choices)
         typical = [None] * len(clouds) if typical is None else [float(t) for t in typical]

@@ -9,7 +9,9 @@
 # folder of the generated data (default: data, i.e. data/<c>); MESHES the folders of mesh views (default:
 # data/meshes; several, space-separated, all join); LR, EPOCHS and MINUTES (the wall-clock
 # budget) set the fine-tune. INIT names its start (default weights/classifier.json; empty: a new
-# classifier), CONTEXT=1 gives a new one the neighbourhood context (`--context`). The shipped classifier:
+# classifier), CONTEXT=1 gives a new one the neighbourhood context (`--context`), GRAPH its graph layers
+# (`--graph`, space-separated, e.g. GRAPH=1), INPUT_POINTS its input size (`--input-points`, default
+# 256). The shipped classifier:
 # `BASE=data/cls EXTRA=data/cls_wide INIT= CONTEXT=1 LR=1e-3 EPOCHS=30 MINUTES=40 RUN=runs/cls_ctx30`.
 set -euo pipefail
 run=${RUN:-runs/classifier_meshes}
@@ -27,8 +29,10 @@ done
 init=${INIT-weights/classifier.json}
 [ -n "$init" ] && data+=(--init "$init")
 [ "${CONTEXT:-0}" = 1 ] && data+=(--context)
+for layer in ${GRAPH:-}; do data+=(--graph "$layer"); done
 scarp train-classifier "${data[@]}" --out "$run" --lr "${LR:-3e-4}" \
-  --epochs "${EPOCHS:-10}" --per-category 0 --max-minutes "${MINUTES:-30}" --stretch "${STRETCH:-1}"
+  --epochs "${EPOCHS:-10}" --per-category 0 --max-minutes "${MINUTES:-30}" --stretch "${STRETCH:-1}" \
+  --input-points "${INPUT_POINTS:-256}"
 test=()
 for c in bowl bottle can mug basket plane car chair watercraft; do test+=(--data "$base/$c"); done
 scarp eval-classifier --model "$run" "${test[@]}" --json > "$run/test.json"

@@ -194,7 +194,8 @@ class AutoCompleter:
         single = isinstance(points, np.ndarray) and points.ndim == 2
         clouds = [points] if single else list(points)
         prepared = prepare_inputs(clouds, size=self.input_points, view_points=self.view_points, clean=self.clean)
-        probabilities, typical = self.classifier.assess(np.stack([p.local for p in prepared]))
+        inputs = np.stack([p.sampled(self.classifier.input_points) for p in prepared])
+        probabilities, typical = self.classifier.assess(inputs)
         viewpoints = viewpoints_of(viewpoint, len(clouds))
         first = self._run(prepared, viewpoints, [options[:1] for options in self.candidates(probabilities)])
         # Whether the camera's evidence applies is a matter of the view alone: the first completion tells.

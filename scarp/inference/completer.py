@@ -317,6 +317,12 @@ class Prepared:
     seen: np.ndarray
     surface: np.ndarray
 
+    def sampled(self, size: int) -> np.ndarray:
+        """The network input drawn at another ``size`` (a classifier's), as ``local`` is: (size, 3) float32."""
+        if size == len(self.local):
+            return self.local
+        return sample_points(((self.points - self.centre) / self.extent).astype(np.float32), size)
+
 
 def prepare_input(cloud: np.ndarray, *, size: int, view_points: int = TRAINING_VIEW_POINTS, clean: bool = True,
                   name: str = "cloud") -> Prepared:
@@ -340,15 +346,16 @@ def prepare_inputs(clouds: Sequence[np.ndarray], *, size: int, view_points: int 
     """:func:`prepare_input` of each cloud (N_k, 3); ``names`` default to ``cloud <k>``."""
     names = list(names) if names is not None else [f"cloud {k}" for k in range(len(clouds))]
     staged = [_normalised(cloud, view_points=view_points, clean=clean, name=name) for cloud, name in zip(clouds, names)]
-    prepared = []
-    for local, *rest in staged:
-        if len(local) > size:
-            local = local[farthest_point_indices(local, size)]
-        elif len(local) < size:
-            # Too few points: repeat some; FPS order keeps the spread even.
-            local = local[farthest_point_indices(local, len(local))[np.arange(size) % len(local)]]
-        prepared.append(Prepared(local, *rest))
-    return prepared
+    return [Prepared(sample_points(local, size), *rest) for local, *rest in staged]
+
+
+def sample_points(points: np.ndarray, size: int) -> np.ndarray:
+    """``size`` of ``points`` (K, 3) by farthest-point sampling, some repeated where K < ``size``:
+    (size, 3), in FPS order."""
+    if len(points) > size:
+        return points[farthest_point_indices(points, size)]
+    # Too few points: repeat some; FPS order keeps the spread even.
+    return points[farthest_point_indices(points, len(points))[np.arange(size) % len(points)]]
 
 
 def _normalised(cloud: np.ndarray, *, view_points: int, clean: bool, name: str):

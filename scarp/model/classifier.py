@@ -9,8 +9,10 @@ alignment of its local normal with the principal axes, plus the cloud's own
 normalised principal variances; with ``context``, :func:`context_features`
 adds what the point's neighbourhood holds. :class:`CategoryClassifier` is a
 PointNet on those features: a shared MLP, max and mean pooling, and a head
-giving one logit per category. Being invariant by construction, it needs no rotation
-augmentation and no pose.
+giving one logit per category; with ``graph``, chosen layers of the shared MLP
+also take a learnt projection of their input's mean over each point's
+neighbourhood (a graph convolution on the fixed neighbourhood graph). Being
+invariant by construction, it needs no rotation augmentation and no pose.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from scarp.errors import ScarpError
 from scarp.model.config import ClassifierConfig
 
 FEATURES = 14
@@ -50,18 +53,31 @@ def context_features(features: torch.Tensor, index: torch.Tensor) -> torch.Tenso
     return torch.cat([features, mean, near.amax(dim=2), near.amin(dim=2), mean[rows, index].mean(dim=2)], dim=-1)
 
 
-def invariant_features(points: torch.Tensor, neighbours: int = 16, context: bool = False) -> torch.Tensor:
+def neighbourhood_mean(values: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
+    """The mean of ``values`` (B, P, C) over each point's neighbourhood ``index`` (B, P, K):
+    (B, P, C)."""
+    b, p, k = index.shape
+    # A dense (B, P, P) averaging matrix: its product is far faster to back-propagate than a gather.
+    average = torch.zeros(b, p, p, dtype=values.dtype, device=values.device)
+    average.scatter_add_(2, index.long(), torch.full(index.shape, 1 / k, dtype=values.dtype, device=values.device))
+    return average @ values
+
+
+def invariant_features(points: torch.Tensor, neighbours: int = 16, context: bool = False,
+                       with_index: bool = False) -> torch.Tensor | tuple[torch.Tensor, torch.Tensor]:
     """Per-point features unchanged by a similarity transform of the cloud.
 
     Args:
         points: (B, P, 3) clouds, P > ``neighbours``; any position and scale.
         neighbours: points of each local neighbourhood (the point itself included).
         context: join each point's features by its neighbourhood's (:func:`context_features`).
+        with_index: return the neighbourhoods too.
 
     Returns:
         (B, P, 14): radius, |principal coordinates| (3), local eigenvalues / their sum (3),
         local RMS size, |local normal · principal axes| (3), global eigenvalues / their sum (3);
-        lengths in units of the cloud's RMS radius. With ``context``, (B, P, 70).
+        lengths in units of the cloud's RMS radius. With ``context``, (B, P, 70). With
+        ``with_index``, also the neighbourhoods (B, P, ``neighbours``), each point's nearest first.
     """
     x = points - points.mean(dim=1, keepdim=True)
     x = x / x.square().sum(-1).mean(-1).sqrt().clamp_min(1e-12)[:, None, None]
@@ -78,7 +94,8 @@ def invariant_features(points: torch.Tensor, neighbours: int = 16, context: bool
     spread = (variances / variances.sum(-1, keepdim=True))[:, None].expand(-1, x.shape[1], -1)
     features = torch.cat([x.norm(dim=-1, keepdim=True), principal, local_variances / total.clamp_min(1e-12),
                           total.sqrt(), alignment, spread], dim=-1)
-    return context_features(features, index) if context else features
+    features = context_features(features, index) if context else features
+    return (features, index) if with_index else features
 
 
 class CategoryClassifier(nn.Module):
@@ -94,21 +111,43 @@ class CategoryClassifier(nn.Module):
             layers += [nn.Linear(width, out), nn.ReLU()]
             width = out
         self.points = nn.Sequential(*layers)
+        self.graph = nn.ModuleDict({str(k): nn.Linear(([feature_count(config)] + list(config.widths))[k],
+                                                      config.widths[k], bias=False) for k in config.graph})
         self.head = nn.Sequential(nn.Linear(2 * width, config.head), nn.ReLU(), nn.Dropout(0.3),
                                   nn.Linear(config.head, len(config.categories)))
 
     def forward(self, points: torch.Tensor) -> torch.Tensor:
         """Logits (B, C) of clouds ``points``: (B, P, 3)."""
-        features = invariant_features(points, self.config.neighbours, self.config.context)
-        return self.classify(features)
+        features, index = invariant_features(points, self.config.neighbours, self.config.context, with_index=True)
+        return self.classify(features, index)
 
-    def classify(self, features: torch.Tensor) -> torch.Tensor:
-        """Logits (B, C) from precomputed ``features``: (B, P, F), F = :func:`feature_count`."""
-        return self.head[2:](self.hidden(features))
+    def classify(self, features: torch.Tensor, index: torch.Tensor | None = None,
+                 keep: torch.Tensor | None = None) -> torch.Tensor:
+        """Logits (B, C) from precomputed ``features`` (B, P, F), F = :func:`feature_count`; see :meth:`hidden`."""
+        return self.head[2:](self.hidden(features, index, keep))
 
-    def hidden(self, features: torch.Tensor) -> torch.Tensor:
+    def hidden(self, features: torch.Tensor, index: torch.Tensor | None = None,
+               keep: torch.Tensor | None = None) -> torch.Tensor:
         """The head's hidden layer (B, ``config.head``) of ``features`` (B, P, F): what
-        :mod:`scarp.model.typicality` measures."""
+        :mod:`scarp.model.typicality` measures.
+
+        Args:
+            features: (B, P, F) per-point features.
+            index: (B, P, K) their neighbourhoods, needed where ``config.graph`` names layers.
+            keep: (Q,) the points that the pooling sees (all if None).
+        """
+        if self.config.graph and index is None:
+            raise ScarpError("this classifier's graph layers need the neighbourhoods (index)")
         b, p, f = features.shape
-        per_point = self.points(self.scale(features.reshape(b * p, f)).reshape(b, p, f))
-        return self.head[:2](torch.cat([per_point.amax(dim=1), per_point.mean(dim=1)], dim=-1))
+        x = self.scale(features.reshape(b * p, f)).reshape(b, p, f)
+        # Past the last graph layer the layers are per point: only the pooled points need them.
+        last = max(self.config.graph, default=-1)
+        for k in range(len(self.config.widths)):
+            if k == last + 1 and keep is not None:
+                x, keep = x[:, keep], None
+            y = self.points[2 * k](x)
+            if str(k) in self.graph:
+                y = y + self.graph[str(k)](neighbourhood_mean(x, index))
+            x = torch.relu(y)
+        x = x if keep is None else x[:, keep]
+        return self.head[:2](torch.cat([x.amax(dim=1), x.mean(dim=1)], dim=-1))

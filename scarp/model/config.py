@@ -79,6 +79,8 @@ class ClassifierConfig:
         neighbours: points of each local neighbourhood of :func:`invariant_features`.
         context: whether each point's features are joined by their mean, maximum and minimum over
             its neighbourhood and the mean of its neighbours' means (:func:`context_features`).
+        graph: the shared layers (0 the first) that also add a learnt projection of their input's
+            mean over each point's neighbourhood (a graph convolution); () for none.
     """
 
     categories: tuple[str, ...]
@@ -86,6 +88,11 @@ class ClassifierConfig:
     head: int = 128
     neighbours: int = field(default=16)
     context: bool = False
+    graph: tuple[int, ...] = ()
+
+    def __post_init__(self):
+        if any(not 0 <= k < len(self.widths) for k in self.graph) or len(set(self.graph)) < len(self.graph):
+            raise ScarpError(f"graph {list(self.graph)}: must name distinct shared layers, 0 to {len(self.widths) - 1}")
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -352,9 +352,10 @@ def rotation_from_frame(frame: np.ndarray) -> np.ndarray:
     return u @ vt
 
 
-def invariant_features(points: np.ndarray, neighbours: int = 16, context: bool = False) -> np.ndarray:
+def invariant_features(points: np.ndarray, neighbours: int = 16, context: bool = False,
+                       with_index: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """:func:`scarp.model.classifier.invariant_features`: (B, P, 3) → (B, P, 14), or (B, P, 70)
-    with ``context``."""
+    with ``context``; with ``with_index``, also the neighbourhoods (B, P, ``neighbours``)."""
     x = points - points.mean(axis=1, keepdims=True)
     x = x / np.maximum(np.sqrt((x ** 2).sum(-1).mean(-1)), 1e-12)[:, None, None]
     variances, axes = np.linalg.eigh(x.transpose(0, 2, 1) @ x / x.shape[1])
@@ -369,11 +370,12 @@ def invariant_features(points: np.ndarray, neighbours: int = 16, context: bool =
     spread = np.broadcast_to((variances / variances.sum(-1, keepdims=True))[:, None], x.shape)
     features = np.concatenate([np.linalg.norm(x, axis=-1, keepdims=True), principal,
                                local_variances / np.maximum(total, 1e-12), np.sqrt(total), alignment, spread], axis=-1)
-    if not context:
-        return features
-    near = _gather(features, index)
-    mean = near.mean(axis=2)
-    return np.concatenate([features, mean, near.max(axis=2), near.min(axis=2), _gather(mean, index).mean(axis=2)], axis=-1)
+    if context:
+        near = _gather(features, index)
+        mean = near.mean(axis=2)
+        features = np.concatenate([features, mean, near.max(axis=2), near.min(axis=2),
+                                   _gather(mean, index).mean(axis=2)], axis=-1)
+    return (features, index) if with_index else features
 
 
 class NumpyClassifier:
@@ -396,6 +398,7 @@ class NumpyClassifier:
         arrays = _Arrays(state, np.dtype(dtype))
         self.scale = _batch_norm(arrays, "scale")
         self.points = [_linear(arrays, f"points.{2 * k}") for k in range(len(config.widths))]
+        self.graph = {k: _linear(arrays, f"graph.{k}", bias=False) for k in config.graph}
         self.head = [_linear(arrays, "head.0"), _linear(arrays, "head.3")]
         self.dtype = arrays.dtype
         self.statistics = {k: np.asarray(v) for k, v in state.items() if k.startswith(PREFIX)} or None
@@ -407,10 +410,14 @@ class NumpyClassifier:
     def hidden(self, points: np.ndarray) -> np.ndarray:
         """The head's hidden layer (B, ``config.head``) of clouds ``points`` (B, P, 3)."""
         scale, shift = self.scale
-        hidden = invariant_features(np.asarray(points, dtype=self.dtype), self.config.neighbours,
-                                    self.config.context) * scale + shift
-        for layer in self.points:
-            hidden = np.maximum(_apply(hidden, layer), 0)
+        features, index = invariant_features(np.asarray(points, dtype=self.dtype), self.config.neighbours,
+                                             self.config.context, with_index=True)
+        hidden = features * scale + shift
+        for k, layer in enumerate(self.points):
+            out = _apply(hidden, layer)
+            if k in self.graph:
+                out = out + _apply(_gather(hidden, index).mean(axis=2), self.graph[k])
+            hidden = np.maximum(out, 0)
         pooled = np.concatenate([hidden.max(axis=1), hidden.mean(axis=1)], axis=-1)
         return np.maximum(_apply(pooled, self.head[0]), 0)
 

@@ -41,20 +41,30 @@ def _labelled_inputs(data: Sequence[str], categories: list[str], split: str, per
 
 
 def _features(model, inputs: np.ndarray, batch: int = 256):
+    """The classifier's features (N, P, F) of network inputs (N, P, 3), and their neighbourhoods
+    (N, P, K) int32."""
     import torch
 
     from scarp.model.classifier import invariant_features
 
+    config = model.config
+    features = index = None
     with torch.no_grad():
-        return torch.cat([invariant_features(torch.from_numpy(inputs[k:k + batch]), model.config.neighbours,
-                                             model.config.context)
-                          for k in range(0, len(inputs), batch)])
+        for k in range(0, len(inputs), batch):
+            part, near = invariant_features(torch.from_numpy(inputs[k:k + batch]), config.neighbours, config.context,
+                                            with_index=True)
+            if features is None:
+                # Filled in place: a list joined at the end would need twice the memory.
+                features = torch.empty((len(inputs),) + part.shape[1:], dtype=part.dtype)
+                index = torch.empty((len(inputs),) + near.shape[1:], dtype=torch.int32)
+            features[k:k + batch], index[k:k + batch] = part, near
+    return features, index
 
 
 def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int = 30, max_minutes: float = 30.0,
                      per_category: int = 4800, batch: int = 128, lr: float = 1e-3, seed: int = 0,
                      init: str | os.PathLike | None = None, stretch: float = 1.0, context: bool = False,
-                     progress: Callable[[int, dict], None] | None = None) -> dict:
+                     graph: Sequence[int] = (), input_points: int = 256, progress: Callable[[int, dict], None] | None = None) -> dict:
     """Train a :class:`~scarp.model.classifier.CategoryClassifier` on several datasets.
 
     Args:
@@ -72,6 +82,9 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
             anisotropic augmentation of ``scarp data synth --stretch``, here on the views themselves.
         context: a new classifier joins each point's features by its neighbourhood's
             (:class:`~scarp.model.config.ClassifierConfig`); a fine-tune keeps its start's.
+        graph: the shared layers of a new classifier that also take their input's neighbourhood mean
+            (:class:`~scarp.model.config.ClassifierConfig`); a fine-tune keeps its start's.
+        input_points: the points of each prepared view that the classifier takes.
         progress: called with (epoch, row) after every epoch.
 
     Returns:
@@ -93,10 +106,11 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
     run = Path(out)
     if run.exists() and any(run.iterdir()):
         raise ScarpError(f"{out}: is not empty; choose a new run folder")
-    run.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(seed)
     start = _initial_classifier(init, categories) if init else None
-    config = ClassifierConfig(categories=tuple(categories), context=context) if start is None else start[0]
+    config = (ClassifierConfig(categories=tuple(categories), context=context, graph=tuple(graph))
+              if start is None else start[0])
+    run.mkdir(parents=True, exist_ok=True)
     categories = list(config.categories)
     model = CategoryClassifier(config)
     if start is not None:
@@ -104,12 +118,13 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
             model.load_state_dict(start[1])
         except RuntimeError as error:
             raise ScarpError(f"--init {init}: its weights do not fit its config ({one_line(error)})") from None
-    train_inputs, train_labels = _labelled_inputs(data, categories, "train", per_category, 256, seed)
-    val_inputs, val_labels = _labelled_inputs(data, categories, "val", 0, 256, seed)
-    train_features, val_features = _features(model, train_inputs), _features(model, val_inputs)
+    train_inputs, train_labels = _labelled_inputs(data, categories, "train", per_category, input_points, seed)
+    val_inputs, val_labels = _labelled_inputs(data, categories, "val", 0, input_points, seed)
+    train_features, train_index = _features(model, train_inputs)
+    val_features, val_index = _features(model, val_inputs)
     train_labels, val_labels = torch.from_numpy(train_labels), torch.from_numpy(val_labels)
     (run / "config.json").write_text(json.dumps(dict(
-        kind="classifier", model=model.config.to_dict(), input_points=256,
+        kind="classifier", model=model.config.to_dict(), input_points=input_points,
         options=dict(epochs=epochs, per_category=per_category, batch=batch, lr=lr, seed=seed, stretch=stretch),
         init=None if start is None else dict(path=str(init), sha256=start[2]),
         data=[str(folder) for folder in data], data_recipes=[read_meta(folder)["recipe"] for folder in data],
@@ -121,8 +136,8 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
     def val_accuracy() -> float:
         model.eval()
         with torch.no_grad():
-            predicted = torch.cat([model.classify(val_features[k:k + 512]).argmax(-1)
-                                   for k in range(0, len(val_labels), 512)])
+            predicted = torch.cat([model.classify(val_features[k:k + 512], val_index[k:k + 512])
+                                   .argmax(-1) for k in range(0, len(val_labels), 512)])
         return float((predicted == val_labels).double().mean())
 
     def save() -> None:
@@ -141,11 +156,11 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
             total = 0.0
             for k in range(0, len(order), batch):
                 index = order[k:k + batch]
-                features = (train_features[index] if stretch == 1 else
-                            _features(model, _stretched(train_inputs[index.numpy()], stretch, rng)))
+                features, near = ((train_features[index], train_index[index]) if stretch == 1 else
+                                  _features(model, _stretched(train_inputs[index.numpy()], stretch, rng)))
                 # A random half of each cloud's points: the pooled features must not hinge on a few.
                 keep = torch.from_numpy(rng.permutation(train_features.shape[1])[:train_features.shape[1] // 2])
-                loss = torch.nn.functional.cross_entropy(model.classify(features[:, keep]),
+                loss = torch.nn.functional.cross_entropy(model.classify(features, near, keep),
                                                          train_labels[index])
                 optimiser.zero_grad()
                 loss.backward()
@@ -163,13 +178,14 @@ def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int
                 save()
             if row["minutes"] >= max_minutes:
                 break
-    _keep_statistics(model, run / "model.safetensors", train_features, train_labels.numpy())
+    _keep_statistics(model, run / "model.safetensors", train_features, train_index, train_labels.numpy())
     return best
 
 
-def _keep_statistics(model, path: Path, features, labels: np.ndarray, batch: int = 512) -> None:
+def _keep_statistics(model, path: Path, features, index, labels: np.ndarray, batch: int = 512) -> None:
     """Add the :mod:`scarp.model.typicality` statistics of the training views' ``features`` (N, P, F)
-    under the weights saved at ``path`` (the best epoch's) to that file."""
+    (neighbourhoods ``index`` (N, P, K)) under the weights saved at ``path`` (the best
+    epoch's) to that file."""
     import torch
     from safetensors.torch import load_file, save_file
 
@@ -179,7 +195,8 @@ def _keep_statistics(model, path: Path, features, labels: np.ndarray, batch: int
     model.load_state_dict(state)
     model.eval()
     with torch.no_grad():
-        hidden = torch.cat([model.hidden(features[k:k + batch]) for k in range(0, len(features), batch)])
+        hidden = torch.cat([model.hidden(features[k:k + batch], index[k:k + batch])
+                            for k in range(0, len(features), batch)])
     statistics = fit(hidden.numpy(), labels, len(model.config.categories))
     save_file({**state, **{name: torch.from_numpy(value) for name, value in statistics.items()}}, str(path))
 
