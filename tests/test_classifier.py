@@ -143,7 +143,6 @@ def test_training_export_and_confusion(datasets, tmp_path):
     rows = [json.loads(line) for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
     assert [row["epoch"] for row in rows] == [1, 2, 3] and best["val_accuracy"] == max(r["val_accuracy"] for r in rows)
     # The typicality statistics of the training views are kept beside the weights: half score 1.
-    from scarp.inference.weights import read_weights
     from scarp.train.loop import cached_network_inputs
 
     state = read_weights(tmp_path / "run" / "model.safetensors")
@@ -164,9 +163,8 @@ def test_training_export_and_confusion(datasets, tmp_path):
 
 
 def test_fine_tune_starts_from_its_init(datasets, tmp_path):
-    from scarp.errors import ScarpError
     from scarp.inference.classify import Classifier
-    from scarp.inference.weights import read_weights, sha256_of
+    from scarp.inference.weights import sha256_of
     from scarp.data.synth import Recipe, synthesize
     from scarp.data.views import ViewConfig
     from scarp.train.classify import confusion_matrix, train_classifier
@@ -211,7 +209,6 @@ def test_stretched_views_against_a_naive_reference():
 
 
 def test_training_with_stretch_records_it_and_refuses_a_shrink(datasets, tmp_path):
-    from scarp.errors import ScarpError
     from scarp.train.classify import train_classifier
 
     train_classifier(data=datasets, out=tmp_path / "run", epochs=1, batch=8, stretch=1.4)
@@ -260,7 +257,6 @@ def test_a_classifier_trains_on_the_input_size_it_is_given(datasets, tmp_path):
 
 
 def test_training_refuses_one_category_twice(datasets, tmp_path):
-    from scarp.errors import ScarpError
     from scarp.train.classify import train_classifier
 
     with pytest.raises(ScarpError, match="two categories or more"):
@@ -429,7 +425,6 @@ def test_pipeline_confusion_counts_the_categories_auto_ends_with(weights, datase
 def test_scene_mode_takes_the_scene_classifier_where_installed(weights, tmp_path, monkeypatch):
     import shutil
 
-    from scarp.errors import ScarpError
     from scarp.inference.batch import completers
     from scarp.scene.files import scene_models
     from scarp.train.export import export_weights

@@ -138,10 +138,13 @@ class CategoryClassifier(nn.Module):
         """
         if self.config.graph and index is None:
             raise ScarpError("this classifier's graph layers need the neighbourhoods (index)")
+        # Past the last graph layer the layers are per point: only the pooled points need them. Without
+        # one the subset goes in whole, so that the batch norm's statistics are the pooled points'.
+        last = max(self.config.graph, default=-1)
+        if last < 0 and keep is not None:
+            features, keep = features[:, keep], None
         b, p, f = features.shape
         x = self.scale(features.reshape(b * p, f)).reshape(b, p, f)
-        # Past the last graph layer the layers are per point: only the pooled points need them.
-        last = max(self.config.graph, default=-1)
         for k in range(len(self.config.widths)):
             if k == last + 1 and keep is not None:
                 x, keep = x[:, keep], None

@@ -64,7 +64,8 @@ def _features(model, inputs: np.ndarray, batch: int = 256):
 def train_classifier(*, data: Sequence[str], out: str | os.PathLike, epochs: int = 30, max_minutes: float = 30.0,
                      per_category: int = 4800, batch: int = 128, lr: float = 1e-3, seed: int = 0,
                      init: str | os.PathLike | None = None, stretch: float = 1.0, context: bool = False,
-                     graph: Sequence[int] = (), input_points: int = 256, progress: Callable[[int, dict], None] | None = None) -> dict:
+                     graph: Sequence[int] = (), input_points: int = 256,
+                     progress: Callable[[int, dict], None] | None = None) -> dict:
     """Train a :class:`~scarp.model.classifier.CategoryClassifier` on several datasets.
 
     Args:
