@@ -62,7 +62,7 @@ def data_synth_command(
     stray: StrayOpt = 0.03,
     stretch: StretchOpt = 1.0,
     deform: DeformOpt = 0.0,
-    families: Annotated[str, typer.Option("--families", help="base: the category's generator; wide: half the shapes from extra families (flat bottles, ramekins, tins, armchairs, office chairs, sailing ships, jets, vans...; docs/data.md).")] = "base",
+    families: Annotated[str, typer.Option("--families", help="base: the category's generator; wide: half the shapes from extra families (flat bottles, ramekins, tins, armchairs, office chairs, sailing ships, jets, vans...); wide2: half from a second set (deep bowls, squeeze tubes, faceted revolved bodies, longships, liners); docs/data.md.")] = "base",
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a non-empty --out.")] = False,
     ray: Annotated[Optional[str], typer.Option("--ray", help="Generate the shards as Ray tasks: local, auto or ray://host:port (every node must see --out). Needs pip install 'scarp[ray]'.")] = None,
 ) -> None:

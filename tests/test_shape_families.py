@@ -1,4 +1,4 @@
-"""The ``wide`` recipe's extra shape families and the free-form deformation."""
+"""The ``wide`` and ``wide2`` recipes' extra shape families and the free-form deformation."""
 
 import json
 from math import comb
@@ -10,7 +10,7 @@ from scipy.spatial import cKDTree
 from conftest import run_scarp
 from scarp.data.deform import deform_coefficients, deform_mesh
 from scarp.data.records import load_split
-from scarp.data.shapes import CATEGORIES, WIDE_SHARE, area_centroid, make_shape, wide
+from scarp.data.shapes import CATEGORIES, WIDE_SHARE, area_centroid, make_shape, tabletop, wide
 from scarp.data.shapes.build import rotation_z
 from scarp.data.synth import Recipe, record_mesh, synthesize
 from scarp.errors import ScarpError
@@ -31,11 +31,14 @@ def _canonical(shape) -> None:
     assert np.isfinite(v).all() and shape.faces.max() < len(v)
 
 
-@pytest.mark.parametrize("name", list(wide.FAMILIES))
-def test_wide_families_are_canonical_and_drawn_beside_base_shapes(name):
+RECIPES = {"wide": wide.FAMILIES, "wide2": wide.FAMILIES2}
+
+
+@pytest.mark.parametrize("recipe,name", [(r, n) for r, families in RECIPES.items() for n in families])
+def test_wide_families_are_canonical_and_drawn_beside_base_shapes(recipe, name):
     drawn = []
     for seed in SEEDS:
-        shape = make_shape(name, seed, families="wide")
+        shape = make_shape(name, seed, families=recipe)
         _canonical(shape)
         family = shape.params.get("family")
         drawn.append(family)
@@ -43,8 +46,8 @@ def test_wide_families_are_canonical_and_drawn_beside_base_shapes(name):
             # The seeds left to the base generator give its shape, byte for byte.
             np.testing.assert_array_equal(shape.vertices, make_shape(name, seed).vertices)
         else:
-            assert make_shape(name, seed, families="wide").params == shape.params
-    assert set(drawn) - {None} == {f.__name__ for f in wide.FAMILIES[name]}
+            assert make_shape(name, seed, families=recipe).params == shape.params
+    assert set(drawn) - {None} == {f.__name__ for f in RECIPES[recipe][name]}
     share = sum(f is not None for f in drawn) / len(drawn)
     assert abs(share - WIDE_SHARE) < 0.3
 
@@ -61,8 +64,24 @@ def test_basket_has_no_extra_family():
                                   make_shape("basket", 3).vertices)
 
 
+def test_a_category_without_a_second_family_draws_base_shapes_in_wide2():
+    assert "chair" not in wide.FAMILIES2
+    np.testing.assert_array_equal(make_shape("chair", 5, families="wide2").vertices, make_shape("chair", 5).vertices)
+
+
+@pytest.mark.parametrize("name", ["bowl", "bottle", "can", "mug", "basket"])
+def test_a_faceted_body_has_as_many_sides_as_it_records(name):
+    family = wide.faceted(getattr(tabletop, name))
+    parts, params, _ = family(np.random.default_rng(3))
+    body = parts[0].vertices
+    # Points off the axis: each ring of the revolved profile has one vertex per section.
+    ring = body[np.hypot(body[:, 0], body[:, 1]) > 0.05]
+    directions = np.unique(np.round(ring[:, :2] / np.linalg.norm(ring[:, :2], axis=1, keepdims=True), 6), axis=0)
+    assert 6 <= params["sections"] <= 16 and len(directions) == params["sections"]
+
+
 def test_unknown_families_are_refused():
-    with pytest.raises(ScarpError, match="--families must be one of base, wide"):
+    with pytest.raises(ScarpError, match="--families must be one of base, wide, wide2"):
         make_shape("chair", 0, families="all")
     with pytest.raises(ScarpError, match="--families"):
         Recipe(category="chair", n=4, families="most").check()
@@ -152,7 +171,7 @@ def test_synth_with_wide_families_and_deformation_records_its_meshes(tmp_path):
 
 
 @pytest.mark.parametrize("args,words", [
-    (["--families", "all"], "--families must be one of base, wide"),
+    (["--families", "all"], "--families must be one of base, wide, wide2"),
     (["--deform", "0.9"], "--deform must be between 0"),
     (["--deform", "-0.1"], "--deform must be between 0"),
 ])

@@ -1,10 +1,11 @@
-"""Make the pictures of the wide recipe's families in docs/data.md with `scarp render`.
+"""Make the pictures of the wide recipes' families in docs/data.md with `scarp render`.
 
-Per category: eight shapes of its extra families (`make_shape(..., families="wide")`,
-the first seeds that draw one), then two base shapes bent by `--deform 0.05`,
-each as points sampled on the canonical surface. Run from the repository root:
+Per category: eight shapes of its extra families (`make_shape(..., families=RECIPE)`,
+the first seeds that draw one), then two base shapes bent by `--deform 0.05`, each
+as points sampled on the canonical surface. Run from the repository root:
 
-    python docs/figures/make_family_grid.py
+    python docs/figures/make_family_grid.py                    # families_<c>.png
+    python docs/figures/make_family_grid.py --families wide2   # families2_<c>.png
 """
 
 from __future__ import annotations
@@ -23,17 +24,21 @@ from scarp.io.mesh import sample_mesh
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default="docs/figures")
+    parser.add_argument("--families", choices=("wide", "wide2"), default="wide")
     args = parser.parse_args()
+    families = wide.FAMILIES if args.families == "wide" else wide.FAMILIES2
+    prefix = "families" if args.families == "wide" else "families2"
     with tempfile.TemporaryDirectory() as temp:
-        for name in wide.FAMILIES:
+        for name in families:
             panels, titles, seed = [], [], 0
             while len(panels) < 8:
-                shape = make_shape(name, seed, families="wide")
+                shape = make_shape(name, seed, families=args.families)
                 if "family" in shape.params:
                     path = Path(temp) / f"{name}{seed}.ply"
                     write_points(path, sample_mesh(shape.vertices, shape.faces, 2000, seed=seed))
                     panels.append(str(path))
-                    kind = shape.params.get("kind", shape.params.get("top", shape.params.get("rig", "")))
+                    kind = next((str(shape.params[key]) for key in ("kind", "top", "rig", "extras", "sections")
+                                 if key in shape.params), "")
                     titles.append(f"{shape.params['family']} {kind}".strip())
                 seed += 1
             for seed in range(2):
@@ -44,7 +49,7 @@ def main() -> None:
                 write_points(path, sample_mesh(bent, shape.faces, 2000, seed=seed))
                 panels.append(str(path))
                 titles.append("base deformed 0.05")
-            subprocess.run(["scarp", "render", *panels, "-o", f"{args.out}/families_{name}.png", "--grid", "5",
+            subprocess.run(["scarp", "render", *panels, "-o", f"{args.out}/{prefix}_{name}.png", "--grid", "5",
                             "--titles", ",".join(titles), "--elev", "25", "--azim", "-50"], check=True)
 
 

@@ -11,8 +11,10 @@
 # budget) set the fine-tune. INIT names its start (default weights/classifier.json; empty: a new
 # classifier), CONTEXT=1 gives a new one the neighbourhood context (`--context`), GRAPH its graph layers
 # (`--graph`, space-separated, e.g. GRAPH=1), INPUT_POINTS its input size (`--input-points`, default
-# 256). The shipped classifier:
-# `BASE=data/cls EXTRA=data/cls_wide INIT= CONTEXT=1 LR=1e-3 EPOCHS=30 MINUTES=40 RUN=runs/cls_ctx30`.
+# 256). The shipped classifier: `BASE=data/cls EXTRA="data/cls_wide data/cls_wide2 data/cls_wide2b" INIT=
+# CONTEXT=1 LR=1e-3 EPOCHS=30 MINUTES=60 RUN=runs/cls_w2b`, with data/cls_wide made by `--n 2000 --seed 5
+# --families wide --deform 0.05`, data/cls_wide2 and data/cls_wide2b by `--n 2000 --seed 7` and `--seed 9`
+# `--families wide2 --deform 0.05` (docs/results.md, "Category detection").
 set -euo pipefail
 run=${RUN:-runs/classifier_meshes}
 base=${BASE:-data}

@@ -5,7 +5,8 @@ space and normalises it to the canonical frame of the conventions: origin at
 the area-weighted centroid of the surface, unit max radius, +z up, +x front.
 The same seed always gives the same mesh. ``families="wide"`` draws half of
 the shapes from the families of :mod:`scarp.data.shapes.wide` instead (the
-other half are the base shapes of the same seeds). ``docs/data.md``
+other half are the base shapes of the same seeds); ``families="wide2"`` the
+same from the second set of families there. ``docs/data.md``
 describes each parameter space.
 """
 
@@ -79,7 +80,7 @@ def category(name: str) -> Category:
     return CATEGORIES[name]
 
 
-FAMILIES = ("base", "wide")
+FAMILIES = ("base", "wide", "wide2")
 WIDE_SHARE = 0.5
 
 
@@ -95,16 +96,17 @@ def make_shape(name: str, seed: int, *, families: str = "base") -> Shape:
     Args:
         name: category key (see :data:`CATEGORIES`).
         seed: shape seed; equal seeds give equal meshes.
-        families: ``base`` (the category's generator) or ``wide`` (a share
-            :data:`WIDE_SHARE` of the seeds from its extra families; which ones
-            is drawn from a stream of its own, so the others stay base shapes).
+        families: ``base`` (the category's generator), ``wide`` or ``wide2`` (a
+            share :data:`WIDE_SHARE` of the seeds from the extra families of
+            that recipe; which ones is drawn from a stream of its own, so the
+            others stay base shapes).
     """
     import trimesh
 
     check_families(families)
     generate, family = category(name).generate, None
-    extra = wide.FAMILIES.get(name, ())
-    if families == "wide" and extra:
+    extra = {"wide": wide.FAMILIES, "wide2": wide.FAMILIES2}.get(families, {}).get(name, ())
+    if extra:
         pick = np.random.default_rng([seed, _code(name), 1])
         if pick.random() < WIDE_SHARE:
             generate = family = extra[int(pick.integers(len(extra)))]

@@ -3,6 +3,8 @@
 Each ``generate(rng)`` returns ``(parts, params, front)``: trimesh parts in
 a frame with +z up and +x front, the parameters drawn, and a (3,) landmark
 on the front (the handle's outermost point for mugs; the rim at +x otherwise).
+``sections`` is the number of segments a body is revolved in (48: round to
+the eye; 6-16: the faceted bodies of low-poly models).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import numpy as np
 from scarp.data.shapes.build import box, lathe, shell_profile, superellipse, tube
 
 
-def bowl(rng: np.random.Generator):
+def bowl(rng: np.random.Generator, *, sections: int = 48):
     height = rng.uniform(0.3, 0.7)
     base = rng.uniform(0.2, 0.6)
     bulge = rng.uniform(0.3, 1.0)
@@ -26,12 +28,12 @@ def bowl(rng: np.random.Generator):
     outer += [(base + (1 - base) * t ** bulge, foot + (height - foot) * t) for t in z]
     if flare:
         outer.append((1 + flare, height + flare * 0.3))
-    parts = [lathe(shell_profile(np.array(outer), wall), sections=48)]
+    parts = [lathe(shell_profile(np.array(outer), wall), sections=sections)]
     params = dict(height=height, base=base, bulge=bulge, wall=wall, foot=foot, flare=flare)
     return parts, params, np.array([1 + flare, 0.0, height])
 
 
-def bottle(rng: np.random.Generator):
+def bottle(rng: np.random.Generator, *, sections: int = 48):
     body = rng.uniform(1.2, 3.5)
     top_ratio = rng.uniform(0.75, 1.1)
     waist = rng.uniform(0.0, 0.12) if rng.random() < 0.35 else 0.0
@@ -58,10 +60,10 @@ def bottle(rng: np.random.Generator):
         profile += [(0.0, top)]
     params = dict(body=body, top_ratio=top_ratio, waist=waist, shoulder=shoulder, shoulder_shape=shoulder_shape,
                   neck=neck, neck_height=neck_height, cap=cap, cap_radius=cap_radius, cap_height=cap_height)
-    return [lathe(np.array(profile), sections=48)], params, np.array([1.0, 0.0, body / 2])
+    return [lathe(np.array(profile), sections=sections)], params, np.array([1.0, 0.0, body / 2])
 
 
-def can(rng: np.random.Generator):
+def can(rng: np.random.Generator, *, sections: int = 48):
     height = rng.uniform(0.9, 3.0)
     soda = rng.random() < 0.5
     neck = rng.uniform(0.75, 0.9) if soda else 0.97
@@ -75,11 +77,11 @@ def can(rng: np.random.Generator):
     profile += [(neck + (1 - neck) * 0.3, height - neck_height * 0.3), (neck + rim, height),
                 (neck, height + rim), (neck - rim, height), (0.0, height - inset)]
     params = dict(height=height, soda=soda, neck=neck, neck_height=neck_height, ribs=ribs, rim=rim, inset=inset)
-    return [lathe(np.array(profile), sections=48)], params, np.array([1.0, 0.0, height / 2])
+    return [lathe(np.array(profile), sections=sections)], params, np.array([1.0, 0.0, height / 2])
 
 
 def mug(rng: np.random.Generator, *, thickness: tuple[float, float] = (0.04, 0.1),
-        squareness: tuple[float, float] = (2.0, 5.0)):
+        squareness: tuple[float, float] = (2.0, 5.0), sections: int = 48):
     """A mug; ``thickness`` and ``squareness`` are the ranges of the handle's tube radius and of its
     loop's superellipse exponent."""
     height = rng.uniform(0.8, 1.9)
@@ -89,7 +91,7 @@ def mug(rng: np.random.Generator, *, thickness: tuple[float, float] = (0.04, 0.1
     t = np.linspace(0, 1, 16)
     radius = base + (1 - base) * t + belly * np.sin(np.pi * t)
     outer = np.array([(0.0, 0.0)] + list(zip(radius, height * t)))
-    body = lathe(shell_profile(outer, wall), sections=48)
+    body = lathe(shell_profile(outer, wall), sections=sections)
     low, high = rng.uniform(0.12, 0.35) * height, rng.uniform(0.65, 0.9) * height
     reach = rng.uniform(0.3, 0.75)
     squareness = rng.uniform(*squareness)
@@ -108,7 +110,7 @@ def mug(rng: np.random.Generator, *, thickness: tuple[float, float] = (0.04, 0.1
     return [body, handle], params, front
 
 
-def basket(rng: np.random.Generator):
+def basket(rng: np.random.Generator, *, sections: int = 48):
     height = rng.uniform(0.35, 0.9)
     wall = rng.uniform(0.02, 0.05)
     rectangular = rng.random() < 0.5
@@ -123,7 +125,7 @@ def basket(rng: np.random.Generator):
     else:
         t = np.linspace(0, 1, 12)
         outer = np.array([(0.0, 0.0)] + list(zip(1 - flare + flare * t, height * t)))
-        parts = [lathe(shell_profile(outer, wall), sections=48)]
+        parts = [lathe(shell_profile(outer, wall), sections=sections)]
         half_y = 1.0
     handle = rng.random() < 0.8
     arch = rng.uniform(0.4, 1.2)

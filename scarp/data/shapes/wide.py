@@ -1,8 +1,10 @@
-"""Families of the ``wide`` recipe: real shapes that the base generators do not reach.
+"""Families of the ``wide`` and ``wide2`` recipes: real shapes that the base generators do not reach.
 
 Each ``generate(rng)`` returns ``(parts, params, front)`` like the base
 generators (+z up, +x front, mirror plane y = 0). ``make_shape(...,
-families="wide")`` draws half of a category's shapes from these.
+families="wide")`` draws half of a category's shapes from :data:`FAMILIES`,
+``families="wide2"`` from :data:`FAMILIES2` (its categories without one are
+base shapes throughout).
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ import numpy as np
 
 from scarp.data.shapes.build import box, lathe, loft, rod, rotation_y, shell_profile, superellipse, tube, wheel
 from scarp.data.shapes.offtable import fuselage, hull, wing
-from scarp.data.shapes.tabletop import mug
+from scarp.data.shapes.tabletop import basket, bottle, bowl, can, mug
 
 
 def square_mug(rng: np.random.Generator):
@@ -185,13 +187,22 @@ def office_chair(rng: np.random.Generator):
     return parts, params, np.array([depth / 2, 0.0, seat_height])
 
 
+def _drawn_hull(rng: np.random.Generator, beam, depth, freeboard, transom, bow_shape, deadrise, sheer):
+    """A :func:`~scarp.data.shapes.offtable.hull` whose parameters are drawn uniformly from the given
+    (low, high) ranges, in this order (``freeboard`` as a multiple of the depth); returns the hull,
+    beam, depth and freeboard."""
+    beam, depth = rng.uniform(*beam), rng.uniform(*depth)
+    freeboard = depth * rng.uniform(*freeboard)
+    shape = hull(beam, depth, rng.uniform(*transom), rng.uniform(*bow_shape), rng.uniform(*deadrise),
+                 rng.uniform(*sheer), freeboard)
+    return shape, beam, depth, freeboard
+
+
 def sailing_ship(rng: np.random.Generator):
     """Sailing ships and yachts: a deep hull, one to three masts with square or fore-and-aft sails."""
-    beam = rng.uniform(0.14, 0.3)
-    depth = rng.uniform(0.07, 0.16)
-    freeboard = depth * rng.uniform(0.4, 1.1)
-    parts = [hull(beam, depth, rng.uniform(0.4, 0.9), rng.uniform(0.5, 1.2), rng.uniform(1.5, 3.0),
-                  rng.uniform(0.0, 0.06), freeboard)]
+    shape, beam, depth, freeboard = _drawn_hull(
+        rng, (0.14, 0.3), (0.07, 0.16), (0.4, 1.1), (0.4, 0.9), (0.5, 1.2), (1.5, 3.0), (0.0, 0.06))
+    parts = [shape]
     masts = int(rng.integers(1, 4))
     rig = str(rng.choice(["square", "fore-and-aft"]))
     height = rng.uniform(0.4, 0.85)
@@ -220,11 +231,9 @@ def sailing_ship(rng: np.random.Generator):
 
 def cabin_cruiser(rng: np.random.Generator):
     """Motor yachts and cruisers: a wide hull with a long raked cabin, a flybridge or an arch."""
-    beam = rng.uniform(0.25, 0.42)
-    depth = rng.uniform(0.07, 0.14)
-    freeboard = depth * rng.uniform(0.6, 1.3)
-    parts = [hull(beam, depth, rng.uniform(0.7, 0.95), rng.uniform(0.5, 1.0), rng.uniform(1.5, 3.0),
-                  rng.uniform(0.0, 0.05), freeboard)]
+    shape, beam, depth, freeboard = _drawn_hull(
+        rng, (0.25, 0.42), (0.07, 0.14), (0.6, 1.3), (0.7, 0.95), (0.5, 1.0), (1.5, 3.0), (0.0, 0.05))
+    parts = [shape]
     length = rng.uniform(0.3, 0.6)
     back = rng.uniform(-0.4, -0.15)
     height = rng.uniform(0.07, 0.16)
@@ -360,6 +369,114 @@ def vehicle(rng: np.random.Generator):
     return parts, params, np.array([0.5, 0.0, clearance + 0.1])
 
 
+def faceted(generate):
+    """The family of ``generate``'s shapes with the body revolved in 6 to 16 flat sections, as low-poly
+    models of revolved objects are."""
+    def family(rng: np.random.Generator):
+        sections = int(rng.integers(6, 17))
+        parts, params, front = generate(rng, sections=sections)
+        return parts, {**params, "sections": sections}, front
+
+    family.__name__ = f"faceted_{generate.__name__}"
+    return family
+
+
+def deep_bowl(rng: np.random.Generator):
+    """Deep bowls with straight or slightly curved walls: soup, cereal and mixing bowls."""
+    height = rng.uniform(0.55, 1.0)
+    base = rng.uniform(0.55, 0.85)
+    wall = rng.uniform(0.03, 0.08)
+    bend = rng.uniform(0.6, 1.3)
+    foot = rng.uniform(0.02, 0.06) if rng.random() < 0.4 else 0.0
+    t = np.linspace(0, 1, 16)
+    outer = [(0.0, 0.0)] + ([(base * 0.9, 0.0), (base * 0.9, foot)] if foot else [])
+    outer += list(zip(base + (1 - base) * t ** bend, foot + (height - foot) * t))
+    parts = [lathe(shell_profile(np.array(outer), wall), sections=48)]
+    params = dict(height=height, base=base, wall=wall, bend=bend, foot=foot)
+    return parts, params, np.array([1.0, 0.0, height])
+
+
+def squeeze_tube(rng: np.random.Generator):
+    """Squeeze tubes: an oval section at the cap end that flattens to a crimped seal at the other."""
+    length = rng.uniform(2.5, 5.0)
+    seal = rng.uniform(0.08, 0.25)
+    top_width = rng.uniform(0.55, 0.85)
+    thickness = rng.uniform(0.4, 0.75)
+    rise = rng.uniform(0.3, 0.7)
+    shoulder = rng.uniform(0.1, 0.4)
+    cap = rng.uniform(0.3, 0.6)
+    t, u = np.linspace(0, 1, 18)[1:], np.linspace(0, 1, 6)[1:]
+    z = np.concatenate([[0.0, seal], seal + (length - seal) * t, length + shoulder * u])
+    a = np.concatenate([[1.0, 1.0], 1 + (top_width - 1) * t, top_width + (cap - top_width) * u])
+    b = np.concatenate([[0.03, 0.03], 0.03 + (thickness - 0.03) * t ** rise,
+                        thickness + (min(cap, thickness) - thickness) * u])
+    parts = [loft(_rings_z(z, a, b, rng.uniform(2.0, 2.6)))]
+    cap_height = rng.uniform(0.3, 0.9)
+    flip = rng.random() < 0.5
+    top = z[-1]
+    if flip:
+        parts.append(loft(_rings_z(np.array([top, top + cap_height]), np.full(2, cap * 1.2),
+                                   np.full(2, min(cap * 1.2, thickness)), 3.0)))
+    else:
+        parts.append(rod((0, 0, top), (0, 0, top + cap_height), min(cap, thickness), 24))
+    params = dict(length=length, seal=seal, top_width=top_width, thickness=thickness, rise=rise,
+                  shoulder=shoulder, cap=cap, cap_height=cap_height, flip=flip)
+    return parts, params, np.array([1.0, 0.0, seal])
+
+
+def longship(rng: np.random.Generator):
+    """Open boats with raised stem and stern posts, one mast with a broad square sail, oars or shields."""
+    shape, beam, depth, freeboard = _drawn_hull(
+        rng, (0.22, 0.42), (0.07, 0.15), (0.3, 0.8), (0.05, 0.3), (0.5, 1.2), (1.2, 2.5), (0.02, 0.1))
+    parts = [shape]
+    rise = rng.uniform(0.08, 0.3)
+    for end in (-1, 1):
+        angle = np.linspace(0, np.pi * rng.uniform(0.4, 0.9), 9)
+        path = np.stack([end * (0.47 + rise * 0.4 * np.sin(angle)), np.zeros(9),
+                         freeboard + rise * (1 - np.cos(angle))], 1)
+        parts.append(tube(path, rng.uniform(0.012, 0.03), sections=8))
+    mast = rng.uniform(0.35, 0.8)
+    x = rng.uniform(-0.08, 0.1)
+    parts.append(rod((x, 0, freeboard), (x, 0, freeboard + mast), 0.012, 8))
+    width, drop = rng.uniform(0.3, 0.75), mast * rng.uniform(0.45, 0.75)
+    parts.append(rod((x, -width / 2, freeboard + mast * 0.97), (x, width / 2, freeboard + mast * 0.97), 0.008, 6))
+    parts.append(box((0.006, width, drop), (x, 0, freeboard + mast * 0.97 - drop / 2)))
+    extras = str(rng.choice(["oars", "shields", "none"]))
+    count = int(rng.integers(4, 11))
+    for xi in np.linspace(-0.3, 0.3, count):
+        for side in (-1, 1):
+            if extras == "oars":
+                parts.append(rod((xi, side * beam * 0.45, freeboard), (xi, side * beam * 1.4, -depth * 0.6), 0.006, 6))
+            elif extras == "shields":
+                parts.append(wheel((xi, side * beam * 0.5, freeboard), 0.6 / count / 2, 0.01, 12))
+    params = dict(beam=beam, depth=depth, freeboard=freeboard, rise=rise, mast=mast, sail_width=width,
+                  sail_drop=drop, extras=extras, count=count)
+    return parts, params, np.array([0.5, 0.0, freeboard])
+
+
+def liner(rng: np.random.Generator):
+    """Cruise ships and ferries: a tall hull under decks stacked along most of its length, with funnels."""
+    shape, beam, depth, freeboard = _drawn_hull(
+        rng, (0.13, 0.22), (0.05, 0.1), (1.0, 2.2), (0.6, 0.95), (0.5, 1.0), (1.5, 3.5), (0.0, 0.04))
+    parts = [shape]
+    decks = int(rng.integers(2, 7))
+    length = rng.uniform(0.45, 0.8)
+    centre = rng.uniform(-0.15, 0.05)
+    level = freeboard
+    for k in range(decks):
+        height = rng.uniform(0.02, 0.045)
+        size = length * (1 - 0.08 * k)
+        parts.append(box((size, beam * (0.9 - 0.04 * k), height), (centre - 0.03 * k, 0, level + height / 2)))
+        level += height
+    funnels = int(rng.integers(0, 4))
+    for k in range(funnels):
+        fx = centre - 0.1 * k + 0.05
+        parts.append(rod((fx, 0, level), (fx - 0.02, 0, level + rng.uniform(0.04, 0.1)), beam * 0.15, 12))
+    params = dict(beam=beam, depth=depth, freeboard=freeboard, decks=decks, length=length, centre=centre,
+                  funnels=funnels)
+    return parts, params, np.array([0.5, 0.0, freeboard])
+
+
 FAMILIES = {
     "bowl": (wide_bowl,),
     "bottle": (flat_bottle,),
@@ -369,4 +486,13 @@ FAMILIES = {
     "car": (vehicle,),
     "chair": (armchair, office_chair),
     "watercraft": (sailing_ship, cabin_cruiser),
+}
+
+FAMILIES2 = {
+    "bowl": (deep_bowl, faceted(bowl)),
+    "bottle": (squeeze_tube, faceted(bottle)),
+    "can": (faceted(can),),
+    "mug": (faceted(mug),),
+    "basket": (faceted(basket),),
+    "watercraft": (longship, liner),
 }
