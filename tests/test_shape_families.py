@@ -31,10 +31,7 @@ def _canonical(shape) -> None:
     assert np.isfinite(v).all() and shape.faces.max() < len(v)
 
 
-RECIPES = {"wide": wide.FAMILIES, "wide2": wide.FAMILIES2}
-
-
-@pytest.mark.parametrize("recipe,name", [(r, n) for r, families in RECIPES.items() for n in families])
+@pytest.mark.parametrize("recipe,name", [(r, n) for r, families in wide.RECIPES.items() for n in families])
 def test_wide_families_are_canonical_and_drawn_beside_base_shapes(recipe, name):
     drawn = []
     for seed in SEEDS:
@@ -47,7 +44,7 @@ def test_wide_families_are_canonical_and_drawn_beside_base_shapes(recipe, name):
             np.testing.assert_array_equal(shape.vertices, make_shape(name, seed).vertices)
         else:
             assert make_shape(name, seed, families=recipe).params == shape.params
-    assert set(drawn) - {None} == {f.__name__ for f in RECIPES[recipe][name]}
+    assert set(drawn) - {None} == {f.__name__ for f in wide.RECIPES[recipe][name]}
     share = sum(f is not None for f in drawn) / len(drawn)
     assert abs(share - WIDE_SHARE) < 0.3
 

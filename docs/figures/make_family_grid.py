@@ -24,12 +24,11 @@ from scarp.io.mesh import sample_mesh
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default="docs/figures")
-    parser.add_argument("--families", choices=("wide", "wide2"), default="wide")
+    parser.add_argument("--families", choices=tuple(wide.RECIPES), default="wide")
     args = parser.parse_args()
-    families = wide.FAMILIES if args.families == "wide" else wide.FAMILIES2
     prefix = "families" if args.families == "wide" else "families2"
     with tempfile.TemporaryDirectory() as temp:
-        for name in families:
+        for name in wide.RECIPES[args.families]:
             panels, titles, seed = [], [], 0
             while len(panels) < 8:
                 shape = make_shape(name, seed, families=args.families)

@@ -80,7 +80,7 @@ def category(name: str) -> Category:
     return CATEGORIES[name]
 
 
-FAMILIES = ("base", "wide", "wide2")
+FAMILIES = ("base", *wide.RECIPES)
 WIDE_SHARE = 0.5
 
 
@@ -105,7 +105,7 @@ def make_shape(name: str, seed: int, *, families: str = "base") -> Shape:
 
     check_families(families)
     generate, family = category(name).generate, None
-    extra = {"wide": wide.FAMILIES, "wide2": wide.FAMILIES2}.get(families, {}).get(name, ())
+    extra = wide.RECIPES.get(families, {}).get(name, ())
     if extra:
         pick = np.random.default_rng([seed, _code(name), 1])
         if pick.random() < WIDE_SHARE:

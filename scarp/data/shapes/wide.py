@@ -496,3 +496,6 @@ FAMILIES2 = {
     "basket": (faceted(basket),),
     "watercraft": (longship, liner),
 }
+
+RECIPES = {"wide": FAMILIES, "wide2": FAMILIES2}
+"""The extra families of each recipe of ``make_shape(..., families=...)`` beyond ``base``."""
