@@ -162,6 +162,18 @@ def test_training_export_and_confusion(datasets, tmp_path):
     assert probabilities.shape == (5, 2) and np.allclose(probabilities.sum(axis=1), 1)
 
 
+def test_cached_inputs_are_made_anew_for_another_outlier_limit(datasets, monkeypatch):
+    import scarp.geometry.cleaning as cleaning
+    from scarp.data.records import load_split
+    from scarp.train.loop import cached_network_inputs, network_inputs
+
+    before = cached_network_inputs(datasets[0], "val", 64)
+    monkeypatch.setattr(cleaning, "OUTLIER_STD", 1.0)
+    after = cached_network_inputs(datasets[0], "val", 64)
+    np.testing.assert_array_equal(after, network_inputs(load_split(datasets[0], "val")["partial"], 64))
+    assert not np.array_equal(before, after)
+
+
 def test_fine_tune_starts_from_its_init(datasets, tmp_path):
     from scarp.inference.classify import Classifier
     from scarp.inference.weights import sha256_of

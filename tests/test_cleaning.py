@@ -273,3 +273,15 @@ def test_surface_limits_are_the_callers(view, rng):
     np.testing.assert_array_equal(strict.kept, clean_cloud(cloud).kept)
     np.testing.assert_array_equal(strict.surface, strict.kept)
     assert loose.surface.all() and (clean_cloud(cloud).surface <= loose.surface).all()
+
+
+def test_a_thin_part_stays_where_open3d_s_usual_rule_drops_it(rng):
+    # A sheet on a unit grid with a rod two points wide off one edge, as a 160x120 camera sees a
+    # bottle's neck: the rod's points are farther from their 20 nearest than the sheet's.
+    grid = np.stack(np.meshgrid(np.arange(40.0), np.arange(40.0)), axis=-1).reshape(-1, 2)
+    sheet = np.c_[grid, np.zeros(len(grid))]
+    rod = np.vstack([np.c_[np.full(40, 19.5 + j), 40 + np.arange(40.0), np.zeros(40)] for j in range(2)])
+    cloud = np.vstack([sheet, rod]) + 0.05 * rng.normal(size=(len(sheet) + len(rod), 3))
+    assert statistical_inliers(cloud)[len(sheet):].mean() < 0.2
+    kept = clean_cloud(cloud).kept
+    assert kept[len(sheet):].mean() > 0.8 and kept[:len(sheet)].mean() > 0.99

@@ -109,6 +109,8 @@ def main() -> None:
     if args.views:
         Path(args.out).write_text(json.dumps(candidates(args.views, args.top)))
         return
+    from scarp.inference.classify import AGREEMENT_WEIGHT
+
     rows = json.loads(Path(args.read).read_text())
     print("| below | weight | candidates | named right | mean ratio | views with more than one |")
     print("|---|---|---|---|---|---|")
@@ -120,7 +122,7 @@ def main() -> None:
                 print(f"| {threshold:g} | {weight:g} | {top} | {right:.3f} | {ratio:.3f} | {extra:.2f} |")
     print("without the camera's evidence (second below 0.5, better score): named right {:.3f}, "
           "mean ratio {:.3f}".format(*summary(rows, without_evidence)))
-    shipped = with_evidence(0.9, 32.0, 3)
+    shipped = with_evidence(0.9, AGREEMENT_WEIGHT, 3)
     for floor in MIN_CONFIDENCES:
         # --min-confidence: below it the scan is written unchanged, at the scan's own CD.
         def fallback(row: dict, floor: float = floor) -> dict:

@@ -6,15 +6,16 @@ them in three steps, each on an even thinning to about ``max_points``
 (:func:`scarp.geometry.thinning.even_thinning`), so a 640x480 view costs
 what a 160x120 one does and its spacing is as even:
 
-1. statistical outliers (:func:`statistical_inliers`, open3d's rule);
+1. statistical outliers (:func:`statistical_inliers`, open3d's rule, with a looser limit
+   :data:`OUTLIER_STD` for what the object keeps);
 2. a dominant plane, when it looks like a support (:func:`support_plane`);
 3. everything but the object's cluster (:func:`object_cluster`).
 
 Beside what the network takes (``kept``), it marks what is worth writing out as measured surface
 (``surface``): the kept points and every other point off the support that is not isolated. The
-first step drops a twentieth of a clean view, the sparse ends of grazing surfaces and thin parts,
-which are real surface and where a completion is weakest; on a view with stray points the first
-step keeps more of those and the third drops them as small groups.
+first step drops about 2 % of a clean camera view, the sparsest ends of grazing surfaces and thin
+parts, which are real surface and where a completion is weakest; on a view with stray points the
+first step keeps more of those and the third drops them as small groups.
 
 KD-trees (pykdtree's for the neighbours, scipy's for the pairs) and scipy's sparse graph
 routines do the work rather than open3d's ``remove_statistical_outlier``, ``segment_plane``
@@ -58,6 +59,17 @@ nearest other at most ``SURFACE_GAP`` times the median of that. Chosen on camera
 ../shared/train_meshes, clean, with 2 % and 5 % outliers and with a table (docs/results.md): the
 lowest mean output / scan ratio of what ``scarp complete`` writes among the rules that wrote back
 at most a tenth of the 5 % outliers (it writes back 10.1 % of them, docs/results.md)."""
+
+
+OUTLIER_STD = 4.0
+"""The first step of :func:`clean_cloud` drops points whose mean distance to their 20 nearest
+others exceeds the cloud's mean of it by this many standard deviations. open3d's usual 2 (the
+default of :func:`statistical_inliers`, which still sets the spacing and the points a support is
+sought among) drops a twentieth of a clean view: the sparse ends of grazing surfaces and thin parts
+(a bottle's neck, a mug's handle, a chair's legs at 160x120), which tell the categories apart.
+Chosen on camera views of ../shared/train_meshes, clean, with 2 % outliers and with a table
+(docs/results.md): the lowest mean output / scan ratio of ``scarp complete --category auto`` over
+the three among 2, 3, 4, 6 and no limit."""
 
 
 def statistical_inliers(points: np.ndarray, *, neighbours: int = 20, std_ratio: float = 2.0) -> np.ndarray:
@@ -293,15 +305,18 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096, su
     # subsample's clumps and holes set the spacing-based steps off.
     sample = points if len(points) <= max_points else points[even_thinning(points, max_points)[0]]
     everything = Cleaned(sample, np.ones(len(points), dtype=bool), None, np.ones(len(points), dtype=bool))
-    mask, spacing, neighbours = _inliers_and_spacing(sample)
+    strict, spacing, neighbours = _inliers_and_spacing(sample)
     if not spacing > 0:
         return everything
     spread, gap = neighbours[0][:, 1:].mean(axis=1), neighbours[0][:, 1]
     surface = (spread <= surface_spread * np.median(spread)) & (gap <= surface_gap * np.median(gap))
-    plane, on_plane = support_plane(sample[mask], rng=rng, threshold=1.5 * spacing)
+    mask = spread <= spread.mean() + OUTLIER_STD * spread.std()
+    # Sought among the strict inliers: a grazing face's sparse end makes a flat face look like a table.
+    plane, _ = support_plane(sample[strict], rng=rng, threshold=1.5 * spacing)
     if plane is not None:
-        mask[np.flatnonzero(mask)[on_plane]] = False
-        surface &= np.abs(sample @ plane[:3] + plane[3]) > 3 * spacing
+        height = sample @ plane[:3] + plane[3]
+        mask &= height > 3 * spacing
+        surface &= np.abs(height) > 3 * spacing
     if mask.sum() < 3:
         return everything
     rows = np.flatnonzero(mask)

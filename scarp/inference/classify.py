@@ -103,11 +103,12 @@ def classifier_config(card: dict):
     return ClassifierConfig.from_dict(card.get("config") or card["model"])
 
 
-AGREEMENT_WEIGHT = 32.0
+AGREEMENT_WEIGHT = 8.0
 """The weight of the log agreement against the log probability in :func:`evidence`. Chosen with
 ``camera_threshold`` 0.9 and three candidates on views of ../shared/train_meshes
 (docs/scripts/candidate_views.py; docs/results.md), as the lowest mean output / scan ratio among
-rules that run extra candidates for at most about a fifth of those views."""
+rules that run extra candidates for at most about a fifth of those views (a threshold of 0.8 ties
+there; the threshold stayed)."""
 
 
 def evidence(probability: float, agreement: float, weight: float = AGREEMENT_WEIGHT) -> float:

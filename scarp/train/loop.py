@@ -85,23 +85,32 @@ def network_inputs(partial: np.ndarray, count: int, *, workers: int = 1) -> np.n
     return np.stack([_prepared_view(job) for job in jobs])
 
 
+def input_cache_name(count: int) -> str:
+    """The file name of the cached network inputs of ``count`` points of a split: it names the
+    cleaning's outlier rule (:data:`scarp.geometry.cleaning.OUTLIER_STD`), so that inputs
+    cleaned by another rule are made anew rather than read."""
+    from scarp.geometry.cleaning import OUTLIER_STD
+
+    return f"inputs-{count}-std{OUTLIER_STD:g}.npy"
+
+
 def cached_network_inputs(folder: str | os.PathLike, split: str, count: int, *, workers: int = 1,
                           draw: int = 0, seed: int = 0) -> np.ndarray:
-    """:func:`network_inputs` of a split, cached beside its shards as ``inputs-<count>.npy``.
+    """:func:`network_inputs` of a split, cached beside its shards (:func:`input_cache_name`).
 
     Cleaning every view takes minutes for a large split, and each run on the
     same records needs the same inputs; the first run fills the cache with
     every core. ``draw`` > 0 takes that many views at random (``seed``), in
-    their order, cached as ``inputs-<count>-draw<draw>-seed<seed>.npy`` unless
+    their order, cached with ``-draw<draw>-seed<seed>`` in the name unless
     the whole split's inputs are cached already.
     """
     from scarp.data.records import load_split
     from scarp.io.atomic import atomic_write
 
-    whole = Path(folder) / split / f"inputs-{count}.npy"
+    whole = Path(folder) / split / input_cache_name(count)
     path, views = whole, None
     if draw:
-        drawn = whole.with_name(f"inputs-{count}-draw{draw}-seed{seed}.npy")
+        drawn = whole.with_name(f"{whole.stem}-draw{draw}-seed{seed}.npy")
         if drawn.is_file():
             return np.load(drawn)
         views = load_split(folder, split)["partial"]

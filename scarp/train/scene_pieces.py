@@ -14,6 +14,7 @@ from scarp.data.scene import SceneConfig, make_scene
 from scarp.inference.completer import prepare_input
 from scarp.io.atomic import atomic_write
 from scarp.scene.segment import segment_scene
+from scarp.train.loop import input_cache_name
 
 
 def write_scene_pieces(*, out: str | os.PathLike, scenes: dict[str, int], seed: int = 0,
@@ -24,9 +25,9 @@ def write_scene_pieces(*, out: str | os.PathLike, scenes: dict[str, int], seed: 
     the category of the object it mostly shows.
 
     ``scenes`` gives the number of scenes per split, each drawn from that split's shapes. Writes
-    ``out/<category>/meta.json`` and ``out/<category>/<split>/inputs-<input_points>.npy``, the
-    cache :func:`scarp.train.loop.cached_network_inputs` reads, so that ``scarp train-classifier``
-    takes the folders beside the datasets of ``scarp data synth``.
+    ``out/<category>/meta.json`` and, in ``out/<category>/<split>/``, the cache
+    :func:`scarp.train.loop.cached_network_inputs` reads (:func:`~scarp.train.loop.input_cache_name`),
+    so that ``scarp train-classifier`` takes the folders beside the datasets of ``scarp data synth``.
 
     Returns:
         the number of pieces per category.
@@ -56,7 +57,7 @@ def write_scene_pieces(*, out: str | os.PathLike, scenes: dict[str, int], seed: 
         folder = Path(out) / name / split
         folder.mkdir(parents=True, exist_ok=True)
         stacked = np.stack(views)
-        atomic_write(folder / f"inputs-{input_points}.npy", lambda stream: np.save(stream, stacked))
+        atomic_write(folder / input_cache_name(input_points), lambda stream: np.save(stream, stacked))
         counts[name] = counts.get(name, 0) + len(views)
     for name in counts:
         meta = dict(kind="scene-pieces", category=name, seed=seed, counts={
