@@ -279,7 +279,7 @@ def object_cluster(points: np.ndarray, *, radius: float, min_share: float = 0.02
 
 
 def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096, surface_spread: float = SURFACE_SPREAD,
-                surface_gap: float = SURFACE_GAP) -> Cleaned:
+                surface_gap: float = SURFACE_GAP, outlier_std: float | None = None) -> Cleaned:
     """The object's points of a scan: stray points, a support plane and loose clusters removed.
 
     Distances are set by the cloud's own median point spacing, so units,
@@ -291,6 +291,7 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096, su
         max_points: the steps run on an even thinning to about this many points where there are more.
         surface_spread, surface_gap: the limits of :attr:`Cleaned.surface` (docs/scripts/surface_rules.py
             scores others).
+        outlier_std: the first step's limit (None: :data:`OUTLIER_STD`).
 
     Returns:
         a :class:`Cleaned`. Where the cleaning would leave less than 5 % of the
@@ -310,7 +311,8 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096, su
         return everything
     spread, gap = neighbours[0][:, 1:].mean(axis=1), neighbours[0][:, 1]
     surface = (spread <= surface_spread * np.median(spread)) & (gap <= surface_gap * np.median(gap))
-    mask = spread <= spread.mean() + OUTLIER_STD * spread.std()
+    limit = OUTLIER_STD if outlier_std is None else outlier_std
+    mask = spread <= spread.mean() + limit * spread.std()
     # Sought among the strict inliers: a grazing face's sparse end makes a flat face look like a table.
     plane, _ = support_plane(sample[strict], rng=rng, threshold=1.5 * spacing)
     if plane is not None:
