@@ -96,8 +96,7 @@ def _inliers_and_spacing(points: np.ndarray, *, neighbours: int = 20, std_ratio:
     if k < 1:
         return np.ones(len(points), dtype=bool), 0.0, None
     distance, index = Tree(points).query(points, k=k + 1)
-    mean = distance[:, 1:].mean(axis=1)
-    inliers = mean <= mean.mean() + std_ratio * mean.std()
+    inliers = _within(distance[:, 1:].mean(axis=1), std_ratio)
     # Each inlier's nearest inlier is the first inlier in its list; one with none listed asks anew.
     listed = inliers[index[inliers, 1:]]
     found = listed.any(axis=1)
@@ -106,6 +105,12 @@ def _inliers_and_spacing(points: np.ndarray, *, neighbours: int = 20, std_ratio:
         kept = points[inliers]
         nearest[~found] = Tree(kept).query(kept[~found], k=2)[0][:, 1]
     return inliers, float(np.median(nearest)) if len(nearest) else 0.0, (distance, index)
+
+
+def _within(spread: np.ndarray, std_ratio: float) -> np.ndarray:
+    """The statistical rule on each point's mean distance to its neighbours ``spread`` (N,): at most
+    the mean of it plus ``std_ratio`` standard deviations, (N,) bool."""
+    return spread <= spread.mean() + std_ratio * spread.std()
 
 
 def fit_plane(points: np.ndarray, *, threshold: float, rng: np.random.Generator,
@@ -311,8 +316,7 @@ def clean_cloud(points: np.ndarray, *, seed: int = 0, max_points: int = 4096, su
         return everything
     spread, gap = neighbours[0][:, 1:].mean(axis=1), neighbours[0][:, 1]
     surface = (spread <= surface_spread * np.median(spread)) & (gap <= surface_gap * np.median(gap))
-    limit = OUTLIER_STD if outlier_std is None else outlier_std
-    mask = spread <= spread.mean() + limit * spread.std()
+    mask = _within(spread, OUTLIER_STD if outlier_std is None else outlier_std)
     # Sought among the strict inliers: a grazing face's sparse end makes a flat face look like a table.
     plane, _ = support_plane(sample[strict], rng=rng, threshold=1.5 * spacing)
     if plane is not None:
