@@ -163,19 +163,23 @@ def data_scene_command(
 @data_app.command("scene-pieces")
 @handle_errors
 def data_scene_pieces_command(
-    out: Annotated[str, typer.Option("--out", help="Folder to create: <category>/meta.json and <category>/<split>/inputs-256.npy.")],
+    out: Annotated[str, typer.Option("--out", help="Folder to create: <category>/meta.json and <category>/<split>/inputs-256-std4.npy.")],
     train: Annotated[int, typer.Option("--train", help="Scenes drawn from the training shapes.")] = 300,
     val: Annotated[int, typer.Option("--val", help="Scenes drawn from the validation shapes.")] = 40,
     seed: Annotated[int, typer.Option("--seed", help="Master seed.")] = 1,
+    meshes: Annotated[Optional[str], typer.Option("--meshes", help="Draw every split's objects from the meshes of FOLDER/<category>/ instead of generated shapes (training meshes only, e.g. data/meshes/links/train).")] = None,
+    y_up: Annotated[Optional[list[str]], typer.Option("--y-up", help="With --meshes: meshes whose file name matches this glob are y-up (repeat for more).")] = None,
 ) -> None:
     """Classifier training data from generated scenes: every piece the scene segmentation finds, and
     each object's pieces together, as `scarp complete --scene` feeds them to the classifier. Pass the
     category folders to `scarp train-classifier --data` beside the `scarp data synth` datasets."""
+    from scarp.data.scene import load_library
     from scarp.train.scene_pieces import write_scene_pieces
 
+    library = load_library(meshes, y_up=y_up or ()) if meshes else None
     with counting_progress("scenes") as progress:
         task = progress.add_task("scenes", total=train + val)
-        counts = write_scene_pieces(out=out, scenes={"train": train, "val": val}, seed=seed,
+        counts = write_scene_pieces(out=out, scenes={"train": train, "val": val}, seed=seed, library=library,
                                     progress=lambda k: progress.advance(task, k))
     say(f"wrote {out}: " + ", ".join(f"{name} {count}" for name, count in counts.items()))
 

@@ -174,6 +174,23 @@ def test_cached_inputs_are_made_anew_for_another_outlier_limit(datasets, monkeyp
     assert not np.array_equal(before, after)
 
 
+@pytest.mark.parametrize("per_category", [0, 5])
+def test_a_folder_of_cached_inputs_alone_is_trained_on(datasets, tmp_path, per_category):
+    """``scarp data scene-pieces`` writes a category's cached inputs without shards."""
+    from scarp.train.classify import train_classifier
+    from scarp.train.loop import cached_network_inputs, input_cache_name
+
+    inputs = cached_network_inputs(datasets[1], "train", 256)[:7]
+    pieces = tmp_path / "pieces" / "bowl"
+    (pieces / "train").mkdir(parents=True)
+    np.save(pieces / "train" / input_cache_name(256), inputs)
+    (pieces / "meta.json").write_text(json.dumps(dict(kind="scene-pieces", category="bowl", recipe={})))
+    train_classifier(data=datasets + [str(pieces)], out=tmp_path / "run", epochs=1, batch=8, per_category=per_category)
+    shards = sum(len(cached_network_inputs(folder, "train", 256)) for folder in datasets)
+    expected = shards + len(inputs) if per_category == 0 else 3 * per_category
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["train_views"] == expected
+
+
 def test_fine_tune_starts_from_its_init(datasets, tmp_path):
     from scarp.inference.classify import Classifier
     from scarp.inference.weights import sha256_of

@@ -66,6 +66,29 @@ def test_generated_scenes_are_reproducible_and_consistent(tmp_path):
         SceneConfig(categories=("plane",)).check()
 
 
+def test_scene_pieces_of_a_mesh_library_hold_its_categories_alone(tmp_path):
+    import trimesh
+
+    from scarp.data.scene import load_library
+    from scarp.data.shapes import make_shape
+    from scarp.train.scene_pieces import write_scene_pieces
+
+    for name in ("mug", "bowl"):
+        shape = make_shape(name, 11)
+        (tmp_path / "meshes" / name).mkdir(parents=True)
+        trimesh.Trimesh(shape.vertices, shape.faces).export(tmp_path / "meshes" / name / f"{name}.ply")
+    library = load_library(tmp_path / "meshes")
+    assert sorted(library) == ["bowl", "mug"]
+    counts = write_scene_pieces(out=tmp_path / "pieces", scenes={"train": 2}, seed=0, library=library,
+                                config=SMALL, input_points=64)
+    assert counts and set(counts) <= {"bowl", "mug"}
+    for name, count in counts.items():
+        meta = json.loads((tmp_path / "pieces" / name / "meta.json").read_text())
+        assert meta["recipe"]["library"] == {"bowl": ["bowl.ply"], "mug": ["mug.ply"]}
+        inputs = np.load(next((tmp_path / "pieces" / name / "train").glob("inputs-64*.npy")))
+        assert inputs.shape == (count, 64, 3) and np.isfinite(inputs).all()
+
+
 def test_segmentation_finds_the_table_and_pure_objects():
     scene = make_scene(2, SMALL)
     result = segment_scene(scene.points)

@@ -39,16 +39,15 @@ class Summary:
 
 
 def completers(*, category: str, weights: str | None, refine: bool = True, clean: bool = True,
-               outlier_std: float | None = None, among: Sequence[str] | None = None,
-               classifier: str = "classifier") -> list[Completer]:
+               among: Sequence[str] | None = None, classifier: str = "classifier") -> list[Completer]:
     """The models to run: ``weights`` if given; for ``auto`` the installed classifier in front of
     the installed models (:class:`~scarp.inference.classify.AutoCompleter`), or without a classifier
     every installed model, only those of the categories ``among`` when given; else the category's.
     ``classifier`` names the classifier's card (its stem) where several are installed; without it
-    the default one runs. ``refine``, ``clean`` and ``outlier_std`` as in :class:`Completer`."""
+    the default one runs. ``refine`` and ``clean`` as in :class:`Completer`."""
     from scarp.inference.weights import CLASSIFIER, installed_models
 
-    options = dict(refine=refine, clean=clean, outlier_std=outlier_std)
+    options = dict(refine=refine, clean=clean)
     if weights:
         return [Completer.load(weights, **options)]
     if category == "auto":

@@ -124,7 +124,7 @@ class AutoCompleter:
     Args:
         classifier: a :class:`Classifier`.
         cards: the installed scarp model cards, by category.
-        refine, clean, outlier_std: as in :class:`~scarp.inference.completer.Completer`.
+        refine, clean: as in :class:`~scarp.inference.completer.Completer`.
         threshold: without the camera's evidence, below this probability of the best category the
             second one runs too and the better ``score`` wins. At 0.5 it runs for about 1 % of the
             generated validation views (no camera); at 0.9 it ran for 13 %, and the score chose
@@ -136,8 +136,7 @@ class AutoCompleter:
     """
 
     def __init__(self, classifier: Classifier, cards: dict[str, dict], *, refine: bool = True, clean: bool = True,
-                 outlier_std: float | None = None, threshold: float = 0.5, camera_threshold: float = 0.9,
-                 camera_top: int = 3):
+                 threshold: float = 0.5, camera_threshold: float = 0.9, camera_top: int = 3):
         from scarp.inference.completer import training_view_points
 
         usable = [name for name in classifier.categories if name in cards]
@@ -149,7 +148,7 @@ class AutoCompleter:
         (self.input_points, self.view_points), = shapes
         self.classifier, self.cards, self.threshold = classifier, cards, threshold
         self.camera_threshold, self.camera_top = camera_threshold, camera_top
-        self.refine, self.clean, self.outlier_std = refine, clean, outlier_std
+        self.refine, self.clean = refine, clean
         self.usable = np.array([name in cards for name in classifier.categories])
         self._models: dict = {}
 
@@ -158,8 +157,7 @@ class AutoCompleter:
         from scarp.inference.completer import Completer
 
         if category not in self._models:
-            self._models[category] = Completer.from_card(self.cards[category], refine=self.refine, clean=self.clean,
-                                                         outlier_std=self.outlier_std)
+            self._models[category] = Completer.from_card(self.cards[category], refine=self.refine, clean=self.clean)
         return self._models[category]
 
     def candidates(self, probabilities: np.ndarray, seen: Sequence[bool] | None = None
@@ -196,8 +194,7 @@ class AutoCompleter:
 
         single = isinstance(points, np.ndarray) and points.ndim == 2
         clouds = [points] if single else list(points)
-        prepared = prepare_inputs(clouds, size=self.input_points, view_points=self.view_points, clean=self.clean,
-                                  outlier_std=self.outlier_std)
+        prepared = prepare_inputs(clouds, size=self.input_points, view_points=self.view_points, clean=self.clean)
         inputs = np.stack([p.sampled(self.classifier.input_points) for p in prepared])
         probabilities, typical = self.classifier.assess(inputs)
         viewpoints = viewpoints_of(viewpoint, len(clouds))

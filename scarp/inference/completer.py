@@ -171,22 +171,19 @@ class Completer:
             :func:`scarp.geometry.align_to_observed`) and correct the pose with it.
         clean: remove stray points, a supporting table and loose clusters first
             (:func:`scarp.geometry.clean_cloud`).
-        outlier_std: the cleaning's outlier limit (None:
-            :data:`scarp.geometry.cleaning.OUTLIER_STD`).
     """
 
-    def __init__(self, model, category: str, card: dict, *, refine: bool = True, clean: bool = True,
-                 outlier_std: float | None = None):
+    def __init__(self, model, category: str, card: dict, *, refine: bool = True, clean: bool = True):
         self.model = model if isinstance(model, NumpyScarp) else model.eval()
         self.category = category
         self.card = card
         self.refine = refine
-        self.clean, self.outlier_std = clean, outlier_std
+        self.clean = clean
         self.view_points = training_view_points(card)
 
     @classmethod
     def from_pretrained(cls, category: str, *, folder: str | os.PathLike | None = None,
-                        refine: bool = True, clean: bool = True, outlier_std: float | None = None) -> "Completer":
+                        refine: bool = True, clean: bool = True) -> "Completer":
         """The installed model of a category (``weights/<category>.safetensors``); options as in the class."""
         from scarp.inference.weights import installed_models, weights_folder
 
@@ -195,26 +192,23 @@ class Completer:
         if not card.is_file():
             available = sorted(card["category"] for card in installed_models(folder))
             raise ScarpError(f"no installed model for {category!r} in {folder}; installed: {', '.join(available) or 'none'}")
-        return cls.load(card, refine=refine, clean=clean, outlier_std=outlier_std)
+        return cls.load(card, refine=refine, clean=clean)
 
     @classmethod
-    def load(cls, path: str | os.PathLike, *, refine: bool = True, clean: bool = True,
-             outlier_std: float | None = None) -> "Completer":
+    def load(cls, path: str | os.PathLike, *, refine: bool = True, clean: bool = True) -> "Completer":
         """Load weights: a card ``.json``, the ``.safetensors`` beside one, or a ``scarp train`` run folder."""
         path = Path(path)
         if path.is_dir():
             from scarp.inference.weights import load_run
 
             model, saved = load_run(path)
-            return cls(model, saved["category"], dict(saved, path=str(path)), refine=refine, clean=clean,
-                       outlier_std=outlier_std)
+            return cls(model, saved["category"], dict(saved, path=str(path)), refine=refine, clean=clean)
         from scarp.inference.weights import read_card
 
-        return cls.from_card(read_card(path), refine=refine, clean=clean, outlier_std=outlier_std)
+        return cls.from_card(read_card(path), refine=refine, clean=clean)
 
     @classmethod
-    def from_card(cls, card: dict, *, refine: bool = True, clean: bool = True,
-                  outlier_std: float | None = None) -> "Completer":
+    def from_card(cls, card: dict, *, refine: bool = True, clean: bool = True) -> "Completer":
         """The model of a card that :func:`~scarp.inference.weights.read_card` has read and checked:
         its numpy form (:mod:`scarp.model.numpy_runtime`, no torch) where the pose constants for its
         config are installed beside it, else the torch network."""
@@ -232,7 +226,7 @@ class Completer:
                 network = NumpyScarp(config, read_weights(card["path"], arrays=True), constants)
             except (KeyError, ValueError) as error:
                 raise ScarpError(f"{misfit} ({one_line(error)})") from None
-            return cls(network, card["category"], card, refine=refine, clean=clean, outlier_std=outlier_std)
+            return cls(network, card["category"], card, refine=refine, clean=clean)
         from scarp.model import build_model
 
         try:
@@ -240,7 +234,7 @@ class Completer:
             model.load_state_dict(fit_state(model, read_weights(card["path"])))
         except (RuntimeError, OSError) as error:
             raise ScarpError(f"{misfit} ({one_line(error)})") from None
-        return cls(model, card["category"], card, refine=refine, clean=clean, outlier_std=outlier_std)
+        return cls(model, card["category"], card, refine=refine, clean=clean)
 
     def complete(self, points: np.ndarray | Sequence[np.ndarray], *,
                  viewpoint=CAMERA_ORIGIN) -> Completion | list[Completion]:
@@ -256,7 +250,7 @@ class Completer:
         clouds = [points] if single else list(points)
         with one_blas_thread():
             prepared = prepare_inputs(clouds, size=self.model.config.input_points, view_points=self.view_points,
-                                      clean=self.clean, outlier_std=self.outlier_std)
+                                      clean=self.clean)
             results = self.complete_prepared(prepared, viewpoints=viewpoints_of(viewpoint, len(clouds)))
         return results[0] if single else results
 
@@ -331,7 +325,7 @@ class Prepared:
 
 
 def prepare_input(cloud: np.ndarray, *, size: int, view_points: int = TRAINING_VIEW_POINTS, clean: bool = True,
-                  outlier_std: float | None = None, name: str = "cloud") -> Prepared:
+                  name: str = "cloud") -> Prepared:
     """Clean a cloud, bring it to the training views' density, then farthest-point sample ``size`` points.
 
     Args:
@@ -339,24 +333,19 @@ def prepare_input(cloud: np.ndarray, *, size: int, view_points: int = TRAINING_V
         size: points the network takes.
         view_points: points of a training view; denser inputs are randomly subsampled to it first.
         clean: run :func:`scarp.geometry.clean_cloud` first.
-        outlier_std: the cleaning's outlier limit (default
-            :data:`scarp.geometry.cleaning.OUTLIER_STD`).
         name: how error messages name the cloud.
 
     Raises:
         ScarpError: fewer than 64 points, all points identical, or non-finite values.
     """
-    return prepare_inputs([cloud], size=size, view_points=view_points, clean=clean, outlier_std=outlier_std,
-                          names=[name])[0]
+    return prepare_inputs([cloud], size=size, view_points=view_points, clean=clean, names=[name])[0]
 
 
 def prepare_inputs(clouds: Sequence[np.ndarray], *, size: int, view_points: int = TRAINING_VIEW_POINTS,
-                   clean: bool = True, outlier_std: float | None = None,
-                   names: Sequence[str] | None = None) -> list[Prepared]:
+                   clean: bool = True, names: Sequence[str] | None = None) -> list[Prepared]:
     """:func:`prepare_input` of each cloud (N_k, 3); ``names`` default to ``cloud <k>``."""
     names = list(names) if names is not None else [f"cloud {k}" for k in range(len(clouds))]
-    staged = [_normalised(cloud, view_points=view_points, clean=clean, outlier_std=outlier_std, name=name)
-              for cloud, name in zip(clouds, names)]
+    staged = [_normalised(cloud, view_points=view_points, clean=clean, name=name) for cloud, name in zip(clouds, names)]
     return [Prepared(sample_points(local, size), *rest) for local, *rest in staged]
 
 
@@ -369,7 +358,7 @@ def sample_points(points: np.ndarray, size: int) -> np.ndarray:
     return points[farthest_point_indices(points, len(points))[np.arange(size) % len(points)]]
 
 
-def _normalised(cloud: np.ndarray, *, view_points: int, clean: bool, outlier_std: float | None, name: str):
+def _normalised(cloud: np.ndarray, *, view_points: int, clean: bool, name: str):
     """The steps of :func:`prepare_input` before the sampling: ``(local, points, centre, extent, kept,
     plane, seen, surface)`` with ``local`` the (K, 3) float32 ``(points − centre) / extent``."""
     from scarp.geometry import clean_cloud
@@ -384,7 +373,7 @@ def _normalised(cloud: np.ndarray, *, view_points: int, clean: bool, outlier_std
     seen, kept, plane = cloud, np.ones(len(cloud), dtype=bool), None
     surface = kept
     if clean:
-        cleaned = clean_cloud(cloud, outlier_std=outlier_std)
+        cleaned = clean_cloud(cloud)
         kept, plane, surface, cloud = cleaned.kept, cleaned.plane, cleaned.surface, cloud[cleaned.kept]
     if len(cloud) > view_points:
         # The network learnt on views of this many points; FPS of a denser view is another input.

@@ -25,25 +25,17 @@ from scarp.inference.batch import Summary, pose_record
 from scarp.inference.files import expand_inputs
 
 
-SCENE_OUTLIER_STD = 2.0
-"""The cleaning's outlier limit for a scene's objects: the scene classifier learnt from pieces
-cleaned at this limit, and names fewer of them right at the single views'
-(:data:`scarp.geometry.cleaning.OUTLIER_STD`; docs/scenes.md). A scene classifier trained anew
-learns from inputs cleaned at the single views' limit (``scarp data scene-pieces`` and the cached
-views both clean at it), and then takes it here too."""
-
-
 def scene_models(*, category: str, weights: str | None, refine: bool = True):
-    """The models of :func:`scarp.inference.batch.completers`, cleaning at :data:`SCENE_OUTLIER_STD`;
-    ``auto`` picks among the installed tabletop categories only, since a scene's objects stand on a
-    table, with the scene classifier where it is installed."""
+    """The models of :func:`scarp.inference.batch.completers`; ``auto`` picks among the installed
+    tabletop categories only, since a scene's objects stand on a table, with the scene classifier
+    where it is installed."""
     from scarp.data.shapes import CATEGORIES
     from scarp.inference.batch import completers
     from scarp.inference.weights import SCENE_CLASSIFIER
 
     tabletop = [name for name, c in CATEGORIES.items() if c.kind == "tabletop"]
-    return completers(category=category, weights=weights, refine=refine, clean=True,
-                      outlier_std=SCENE_OUTLIER_STD, among=tabletop, classifier=SCENE_CLASSIFIER)
+    return completers(category=category, weights=weights, refine=refine, clean=True, among=tabletop,
+                      classifier=SCENE_CLASSIFIER)
 
 
 def _notes(source: str, result, summary: Summary) -> None:

@@ -25,12 +25,12 @@ from scarp.errors import ScarpError, one_line
 def _labelled_inputs(data: Sequence[str], categories: list[str], split: str, per_category: int,
                      input_points: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """The network inputs and labels of ``split`` of every dataset that has it."""
-    from scarp.data.records import has_split, read_meta
-    from scarp.train.loop import cached_network_inputs
+    from scarp.data.records import read_meta
+    from scarp.train.loop import cached_network_inputs, has_inputs
 
     inputs, labels = [], []
     for folder in data:
-        if not has_split(folder, split):
+        if not has_inputs(folder, split, input_points):
             continue
         label = categories.index(read_meta(folder)["category"])
         views = cached_network_inputs(folder, split, input_points, workers=len(os.sched_getaffinity(0)),

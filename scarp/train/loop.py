@@ -94,6 +94,14 @@ def input_cache_name(count: int) -> str:
     return f"inputs-{count}-std{OUTLIER_STD:g}.npy"
 
 
+def has_inputs(folder: str | os.PathLike, split: str, count: int) -> bool:
+    """Whether :func:`cached_network_inputs` can give ``split`` of ``folder``: it holds shards of
+    it, or only the cached inputs, as ``scarp data scene-pieces`` writes them."""
+    from scarp.data.records import has_split
+
+    return has_split(folder, split) or (Path(folder) / split / input_cache_name(count)).is_file()
+
+
 def cached_network_inputs(folder: str | os.PathLike, split: str, count: int, *, workers: int = 1,
                           draw: int = 0, seed: int = 0) -> np.ndarray:
     """:func:`network_inputs` of a split, cached beside its shards (:func:`input_cache_name`).
@@ -113,18 +121,23 @@ def cached_network_inputs(folder: str | os.PathLike, split: str, count: int, *, 
         drawn = whole.with_name(f"{whole.stem}-draw{draw}-seed{seed}.npy")
         if drawn.is_file():
             return np.load(drawn)
+        if whole.is_file():
+            inputs = np.load(whole)
+            return inputs[_drawn(len(inputs), draw, seed)] if len(inputs) > draw else inputs
         views = load_split(folder, split)["partial"]
         if len(views) > draw:
-            index = np.sort(np.random.default_rng(seed).choice(len(views), draw, replace=False))
-            if whole.is_file():
-                return np.load(whole)[index]
-            path, views = drawn, views[index]
+            path, views = drawn, views[_drawn(len(views), draw, seed)]
     if path.is_file():
         return np.load(path)
     views = load_split(folder, split)["partial"] if views is None else views
     inputs = network_inputs(views, count, workers=workers)
     atomic_write(path, lambda stream: np.save(stream, inputs))
     return inputs
+
+
+def _drawn(total: int, draw: int, seed: int) -> np.ndarray:
+    """(draw,) the sorted indices of ``draw`` of ``total`` views drawn by ``seed``."""
+    return np.sort(np.random.default_rng(seed).choice(total, draw, replace=False))
 
 
 def canonical_partial(records: dict) -> np.ndarray:

@@ -19,12 +19,14 @@ from scarp.train.loop import input_cache_name
 
 def write_scene_pieces(*, out: str | os.PathLike, scenes: dict[str, int], seed: int = 0,
                        config: SceneConfig = SceneConfig(), input_points: int = 256,
+                       library: dict[str, list[tuple[np.ndarray, np.ndarray, str]]] | None = None,
                        progress: Callable[[int], None] | None = None) -> dict[str, int]:
     """Training data for the classifier from scenes: the network input of every piece that
     :func:`~scarp.scene.segment.segment_scene` finds, and of every object's pieces together, with
     the category of the object it mostly shows.
 
-    ``scenes`` gives the number of scenes per split, each drawn from that split's shapes. Writes
+    ``scenes`` gives the number of scenes per split, each drawn from that split's shapes, or from
+    the meshes of ``library`` (:func:`~scarp.data.scene.load_library`) whatever the split. Writes
     ``out/<category>/meta.json`` and, in ``out/<category>/<split>/``, the cache
     :func:`scarp.train.loop.cached_network_inputs` reads (:func:`~scarp.train.loop.input_cache_name`),
     so that ``scarp train-classifier`` takes the folders beside the datasets of ``scarp data synth``.
@@ -36,7 +38,7 @@ def write_scene_pieces(*, out: str | os.PathLike, scenes: dict[str, int], seed: 
     for split, count in scenes.items():
         split_config = replace(config, split=split).check()
         for k in range(count):
-            scene = make_scene(int(np.random.SeedSequence([seed, k, 17]).generate_state(1)[0]), split_config)
+            scene = make_scene(int(np.random.SeedSequence([seed, k, 17]).generate_state(1)[0]), split_config, library)
             pieces = segment_scene(scene.points).objects
             owner = [int(np.bincount(scene.labels[p] + 1).argmax()) - 1 for p in pieces]
             groups = [p for p, o in zip(pieces, owner) if o >= 0]
@@ -62,6 +64,7 @@ def write_scene_pieces(*, out: str | os.PathLike, scenes: dict[str, int], seed: 
     for name in counts:
         meta = dict(kind="scene-pieces", category=name, seed=seed, counts={
             split: len(inputs.get((name, split), [])) for split in scenes},
-            recipe=dict(scenes=scenes, seed=seed, config=asdict(config), input_points=input_points))
+            recipe=dict(scenes=scenes, seed=seed, config=asdict(config), input_points=input_points,
+                        library={c: [m[2] for m in meshes] for c, meshes in library.items()} if library else None))
         (Path(out) / name / "meta.json").write_text(json.dumps(meta, indent=2))
     return counts
