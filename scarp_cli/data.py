@@ -24,6 +24,7 @@ FlyingOpt = Annotated[float, typer.Option("--flying", help="Fraction of depth-ed
 StrayOpt = Annotated[float, typer.Option("--stray", help="Largest fraction of stray points in a view (each view draws its own).")]
 StretchOpt = Annotated[float, typer.Option("--stretch", help="Shape augmentation for training data: each view sees the shape scaled along each canonical axis by a log-uniform factor in [1/S, S] (1: as it is).")]
 DeformOpt = Annotated[float, typer.Option("--deform", help="Shape augmentation for training data: each view sees the shape bent by a smooth free-form deformation whose control points move by this standard deviation (radius 1; 0: as it is; symmetries about z are kept).")]
+MeshesYUpOpt = Annotated[Optional[list[str]], typer.Option("--y-up", help="With --meshes: meshes whose file name matches this glob are y-up (repeat for more).")]
 
 
 def _workers(workers: int) -> int:
@@ -143,7 +144,7 @@ def data_scene_command(
     noise: NoiseOpt = 0.002,
     dropout: DropoutOpt = 0.05,
     meshes: Annotated[Optional[str], typer.Option("--meshes", help="Draw the objects from the meshes of FOLDER/<category>/ (e.g. ../shared/real_objects) instead of generated shapes.")] = None,
-    y_up: Annotated[Optional[list[str]], typer.Option("--y-up", help="With --meshes: meshes whose file name matches this glob are y-up (repeat for more).")] = None,
+    y_up: MeshesYUpOpt = None,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Write into a non-empty --out.")] = False,
 ) -> None:
     """Generate tabletop scenes: two to five test-split objects of the tabletop categories on a table,
@@ -163,12 +164,12 @@ def data_scene_command(
 @data_app.command("scene-pieces")
 @handle_errors
 def data_scene_pieces_command(
-    out: Annotated[str, typer.Option("--out", help="Folder to create: <category>/meta.json and <category>/<split>/inputs-256-std4.npy.")],
+    out: Annotated[str, typer.Option("--out", help="Folder to create: <category>/meta.json and, in <category>/<split>/, the cached network inputs that `scarp train-classifier` reads.")],
     train: Annotated[int, typer.Option("--train", help="Scenes drawn from the training shapes.")] = 300,
     val: Annotated[int, typer.Option("--val", help="Scenes drawn from the validation shapes.")] = 40,
     seed: Annotated[int, typer.Option("--seed", help="Master seed.")] = 1,
     meshes: Annotated[Optional[str], typer.Option("--meshes", help="Draw every split's objects from the meshes of FOLDER/<category>/ instead of generated shapes (training meshes only, e.g. data/meshes/links/train).")] = None,
-    y_up: Annotated[Optional[list[str]], typer.Option("--y-up", help="With --meshes: meshes whose file name matches this glob are y-up (repeat for more).")] = None,
+    y_up: MeshesYUpOpt = None,
 ) -> None:
     """Classifier training data from generated scenes: every piece the scene segmentation finds, and
     each object's pieces together, as `scarp complete --scene` feeds them to the classifier. Pass the

@@ -285,5 +285,5 @@ def test_a_thin_part_stays_where_open3d_s_usual_rule_drops_it(rng):
     assert statistical_inliers(cloud)[len(sheet):].mean() < 0.2
     kept = clean_cloud(cloud).kept
     assert kept[len(sheet):].mean() > 0.8 and kept[:len(sheet)].mean() > 0.99
-    # A caller's own limit (a scene's objects) holds.
+    # A caller's own limit holds.
     assert clean_cloud(cloud, outlier_std=2.0).kept[len(sheet):].mean() < 0.2

@@ -71,6 +71,7 @@ def test_scene_pieces_of_a_mesh_library_hold_its_categories_alone(tmp_path):
 
     from scarp.data.scene import load_library
     from scarp.data.shapes import make_shape
+    from scarp.train.loop import input_cache_name
     from scarp.train.scene_pieces import write_scene_pieces
 
     for name in ("mug", "bowl"):
@@ -85,7 +86,7 @@ def test_scene_pieces_of_a_mesh_library_hold_its_categories_alone(tmp_path):
     for name, count in counts.items():
         meta = json.loads((tmp_path / "pieces" / name / "meta.json").read_text())
         assert meta["recipe"]["library"] == {"bowl": ["bowl.ply"], "mug": ["mug.ply"]}
-        inputs = np.load(next((tmp_path / "pieces" / name / "train").glob("inputs-64*.npy")))
+        inputs = np.load(tmp_path / "pieces" / name / "train" / input_cache_name(64))
         assert inputs.shape == (count, 64, 3) and np.isfinite(inputs).all()
 
 

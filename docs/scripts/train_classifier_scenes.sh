@@ -5,7 +5,7 @@
 # and on the pieces that the scene segmentation cuts from generated tabletop scenes (`scarp data
 # scene-pieces`): 700 scenes of generated training shapes and 300 of the training meshes of
 # ../shared/train_meshes (data/meshes/links/train, docs/scripts/mesh_views.sh). At most PER views of
-# each dataset per epoch, so that the pieces weigh as much as a category's views. Then scored on
+# each dataset, drawn once, so that a folder of pieces weighs about as much as one of views. Then scored on
 # the generated test views, the real views and the validation pieces (validation shapes), and exported.
 set -euo pipefail
 run=${RUN:-runs/classifier_scenes}
