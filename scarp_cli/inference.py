@@ -86,7 +86,7 @@ def complete_command(
     cat scan.ply | scarp complete - --format ply > full.ply
     scarp complete table.ply --scene -o out/ writes out/object_NN.ply and out/scene.json
 
-    Failed files are reported and skipped; the exit code is 1 if any failed.
+    Failed files are reported and skipped; the exit code is 1 if some failed, 2 if all did.
     """
     from scarp.inference.files import complete_files, expand_inputs, parse_viewpoint
 

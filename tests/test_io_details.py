@@ -90,6 +90,9 @@ def test_read_bytes_defaults_and_messages():
         read_bytes(b"", format="xyz")
     with pytest.raises(ScarpError, match=r"^scan\.xyz: cannot parse numbers"):
         read_bytes(b"a b c\n", format="xyz", name="scan.xyz")
+    with pytest.raises(ScarpError, match=r"columns changed from 3 to 2 at row 2\)$") as ragged:
+        read_bytes(b"1 2 3\n4 5\n", format="xyz", name="ragged.xyz")
+    assert "usecols" not in str(ragged.value)
     with pytest.raises(ScarpError, match=r"^cloud\.bin: unknown format 'bin'"):
         read_bytes(b"1 2 3\n", format="", name="cloud.bin")
     assert read_bytes(b"1 2 3\n4 5 6\n", format="", name="cloud.xyz").points.shape == (2, 3)

@@ -40,7 +40,9 @@ def read_text(stream: BinaryIO, name: str, *, delimiter: str | None) -> PointClo
     try:
         table = np.loadtxt(io.StringIO("\n".join(body)), delimiter=delimiter, comments="#", ndmin=2)
     except ValueError as error:
-        raise ScarpError(f"{name}: cannot parse numbers ({error})") from None
+        # numpy's advice (``usecols``) is for its callers, not for someone fixing a file.
+        reason = str(error).split("; use `usecols`")[0]
+        raise ScarpError(f"{name}: cannot parse numbers ({reason})") from None
     if table.size == 0:
         raise ScarpError(f"{name}: holds zero points")
     if header is None:
