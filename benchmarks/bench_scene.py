@@ -1,6 +1,7 @@
 """Tabletop scenes: objects found, spurious objects, categories right, completion against the
 observed points, with and without the gravity prior; and the time of a 60,000-point scene with
-three objects, end to end (segmentation, classifier, completion, joining, gravity), models loaded.
+three objects, end to end (segmentation, classifier, completion, joining, gravity, free space),
+models loaded, beside the same without the free space (no viewpoint) as the reference.
 
 Needs installed weights (``scarp models``). Run on demand, not in CI:
 
@@ -45,19 +46,24 @@ def _timing(models, count: int) -> dict:
     import numpy as np
 
     from scarp.data.scene import SceneConfig, make_scene
+    from scarp.geometry.free_space import CAMERA_ORIGIN
     from scarp.scene.complete import complete_scene
 
     # 340 x 260 pixels give about 60,000 points of a table seen from 0.6-0.9 m.
     config = SceneConfig(objects=(3, 3), width=340, height=260)
     scenes = [make_scene(10_000 + k, config) for k in range(count)]
-    complete_scene(scenes[0].points, models)
-    seconds = []
+    complete_scene(scenes[0].points, models, viewpoint=CAMERA_ORIGIN)
+    # Each scene also without the viewpoint (no free space), right after: the reference of the same run.
+    seconds, reference = [], []
     for scene in scenes:
-        start = time.perf_counter()
-        complete_scene(scene.points, models)
-        seconds.append(time.perf_counter() - start)
+        for viewpoint, times in ((CAMERA_ORIGIN, seconds), (None, reference)):
+            start = time.perf_counter()
+            complete_scene(scene.points, models, viewpoint=viewpoint)
+            times.append(time.perf_counter() - start)
     return dict(scenes=len(scenes), points=float(np.mean([len(s.points) for s in scenes])),
-                seconds_mean=float(np.mean(seconds)), seconds_max=float(np.max(seconds)))
+                seconds_mean=float(np.mean(seconds)), seconds_max=float(np.max(seconds)),
+                without_free_space_mean=float(np.mean(reference)),
+                ratio_to_without=float(np.sum(seconds) / np.sum(reference)))
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ RefineOpt = Annotated[bool, typer.Option("--refine/--no-refine", help="Move the 
 RayOpt = Annotated[Optional[str], typer.Option("--ray", help="Run on Ray: local (start one here), auto (the cluster this node belongs to) or ray://host:port. Needs pip install 'scarp[ray]'.")]
 CleanOpt = Annotated[bool, typer.Option("--clean/--no-clean", help="First remove stray points, a supporting table and loose clusters from each input.")]
 SceneOpt = Annotated[bool, typer.Option("--scene", help="Each input is a tabletop scene: find the table and every object on it, then name, complete and pose each (auto picks among the tabletop categories).")]
-ViewpointOpt = Annotated[str, typer.Option("--viewpoint", help="Where the camera was, so that completion points in space it saw to be empty are dropped: auto (a PCD's VIEWPOINT, else the origin, as in a depth camera's own frame), none (keep every point, e.g. for merged scans) or X,Y,Z in the input's frame and units. A cloud that is not one view from there is left as it is.")]
+ViewpointOpt = Annotated[str, typer.Option("--viewpoint", help="Where the camera was, so that completion points in space it saw to be empty are dropped: auto (a PCD's VIEWPOINT, else the origin, as in a depth camera's own frame), none (keep every point, e.g. for merged scans) or X,Y,Z in the input's frame and units. A cloud that is not one view from there is left as it is. With --scene, each object's free_space is its share of points that the whole scene does not contradict, and none is dropped.")]
 CategoriesOpt = Annotated[Optional[str], typer.Option("--categories", help="With --category auto: only these categories are candidates, comma-separated (e.g. mug,bowl,can for what is on your table).")]
 GravityOpt = Annotated[bool, typer.Option("--gravity/--no-gravity", help="With --scene: take the table's normal as the up axis of objects that stand on it (not of those lying down).")]
 
@@ -104,7 +104,7 @@ def complete_command(
             task = progress.add_task("scene", total=total)
             summary = complete_scenes(inputs=inputs, out=out, category=category, weights=weights, merge=merge,
                                       observed=observed, format=format, glob=glob, sample=sample, refine=refine,
-                                      gravity=gravity, overwrite=overwrite,
+                                      gravity=gravity, overwrite=overwrite, viewpoint=viewpoint,
                                       progress=lambda k: progress.advance(task, k))
         _finish_batch(summary, "scenes completed")
         return
@@ -154,7 +154,7 @@ def pose_command(
         if ray or not clean or categories:
             raise ScarpError("--scene does not take --ray, --no-clean or --categories")
         records = pose_scenes(inputs=inputs, category=category, weights=weights, glob=glob, format=format,
-                              sample=sample, refine=refine, gravity=gravity, summary=summary)
+                              sample=sample, refine=refine, gravity=gravity, viewpoint=viewpoint, summary=summary)
     else:
         records = pose_files(inputs=inputs, category=category, weights=weights, glob=glob, format=format,
                              sample=sample, refine=refine, clean=clean, ray=ray, viewpoint=viewpoint,

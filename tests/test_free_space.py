@@ -24,8 +24,11 @@ def sphere_view(rng, *, radius=1.0, centre=(0.0, 0.0, 5.0), pixels=48):
     return seen, full
 
 
-def naive_agreement(points, seen, viewpoint, silhouette, ray, margin):
-    """Point by point, with explicit angles from the seen points' mean direction."""
+def naive_agreement(points, seen, viewpoint, silhouette, ray, margin, size=None, within_view=False):
+    """Point by point, with explicit angles from the seen points' mean direction; ``within_view``
+    by a Delaunay triangulation of the seen rays (inside some triangle: inside their hull)."""
+    from scipy.spatial import Delaunay
+
     d = (seen - viewpoint) / np.linalg.norm(seen - viewpoint, axis=1, keepdims=True)
     axis = d.mean(axis=0) / np.linalg.norm(d.mean(axis=0))
 
@@ -38,7 +41,11 @@ def naive_agreement(points, seen, viewpoint, silhouette, ray, margin):
     seen_ranges = np.linalg.norm(seen - viewpoint, axis=1)
     gaps = [np.sort(np.linalg.norm(seen_pixels - q, axis=1))[1] for q in seen_pixels]
     spacing = np.median(gaps)
-    rms = np.sqrt(((seen - seen.mean(axis=0)) ** 2).sum(axis=1).mean())
+    rms = np.sqrt(((seen - seen.mean(axis=0)) ** 2).sum(axis=1).mean()) if size is None else size
+    # The pixels in the plane's own 2-D coordinates (any orthonormal pair normal to the axis).
+    first = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    plane = np.stack([first / np.linalg.norm(first), np.cross(axis, first / np.linalg.norm(first))], axis=1)
+    image = Delaunay(seen_pixels @ plane)
     out = []
     for p in points:
         q, r, ahead = pixel(p)
@@ -47,6 +54,8 @@ def naive_agreement(points, seen, viewpoint, silhouette, ray, margin):
             continue
         dist = np.linalg.norm(seen_pixels - q, axis=1)
         outside = dist.min() > silhouette * spacing
+        if within_view:
+            outside = outside and image.find_simplex(q @ plane) >= 0
         near = dist <= ray * spacing
         in_front = near.any() and r < seen_ranges[near].min() - margin * rms
         out.append(not (outside or in_front))
@@ -62,6 +71,75 @@ def test_agreement_matches_a_naive_reference():
     # Far fewer than all of them agree, so the comparison is not trivially all True.
     assert 0.2 < slow.mean() < 0.9
     assert (fast == slow).mean() > 0.99
+
+
+def sphere_before_wall(rng, pixels=40):
+    """A camera at the origin seeing a sphere (radius 1 at z = 5) in front of a wall at z = 8, over
+    pixels u, v in [-0.3, 0.3]: the seen points (N, 3), the sphere's (M, 3) and its full surface."""
+    u, v = np.meshgrid(np.linspace(-0.3, 0.3, pixels), np.linspace(-0.3, 0.3, pixels))
+    rays = np.stack([u.ravel(), v.ravel(), np.ones(u.size)], axis=1)
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    centre = np.array([0.0, 0.0, 5.0])
+    along = rays @ centre
+    disc = along ** 2 - (centre @ centre - 1.0)
+    hit = disc > 0
+    ranges = np.where(hit, along - np.sqrt(np.where(hit, disc, 0)), 8.0 / rays[:, 2])
+    full = rng.normal(size=(1500, 3))
+    return rays * ranges[:, None], (rays * ranges[:, None])[hit], centre + full / np.linalg.norm(full, axis=1,
+                                                                                                 keepdims=True)
+
+
+def test_a_scene_as_the_view_matches_a_naive_reference():
+    rng = np.random.default_rng(7)
+    scene, sphere_seen, full = sphere_before_wall(rng, pixels=28)
+    size = np.sqrt(((sphere_seen - sphere_seen.mean(axis=0)) ** 2).sum(axis=1).mean())
+    # Points on the sphere, in front of it and of the wall, and beyond the image's edges (|u| > 0.3).
+    points = np.vstack([full[:200], rng.uniform([-2.5, -2.5, 2], [2.5, 2.5, 9], size=(400, 3))])
+    fast = free_space_agreement(points, scene, np.zeros(3), size=size, within_view=True)
+    slow = naive_agreement(points, scene, np.zeros(3), 2.0, 1.5, 0.05, size=size, within_view=True)
+    assert 0.2 < slow.mean() < 0.9
+    assert (fast == slow).mean() > 0.99
+    # Beyond the edges the camera did not look: those points agree only within the view.
+    u = np.abs(points[:, :2] / points[:, 2:]).max(axis=1)
+    beyond = u > 0.35
+    assert beyond.sum() > 20
+    assert fast[beyond].all()
+    assert not free_space_agreement(points[beyond], scene, np.zeros(3), size=size).any()
+
+
+def test_the_scene_does_not_contradict_the_object_it_holds_but_space_it_saw_through():
+    from scarp.geometry.free_space import scene_agreement
+
+    rng = np.random.default_rng(8)
+    scene, sphere_seen, full = sphere_before_wall(rng)
+    in_front = np.array([[0.0, 0.0, 3.0], [0.3, 0.2, 3.5]])       # between the camera and the sphere
+    beside = np.array([[1.3, 0.0, 5.0], [0.0, -1.5, 6.0]])        # in front of the wall, beside the sphere
+    behind = np.array([[0.0, 0.0, 5.5], [2.2, 0.0, 9.0]])         # hidden by the sphere, by the wall
+    agree = scene_agreement([(full, sphere_seen), (np.vstack([in_front, beside, behind]), sphere_seen)],
+                            scene, np.zeros(3))
+    assert agree[0].mean() > 0.99
+    assert agree[1].tolist() == [False, False, False, False, True, True]
+    # A merged scan (two sides seen) is no one view: no verdicts.
+    assert scene_agreement([(full, sphere_seen)], np.vstack([scene, full]), np.zeros(3)) is None
+
+
+@pytest.mark.parametrize("seed", [9, 10])
+def test_scene_agreement_is_invariant_when_everything_moves_together(seed):
+    from scarp.geometry.free_space import scene_agreement
+
+    rng = np.random.default_rng(seed)
+    scene, sphere_seen, full = sphere_before_wall(rng)
+    points = np.vstack([full, rng.uniform([-2.5, -2.5, 2], [2.5, 2.5, 9], size=(500, 3))])
+    before = scene_agreement([(points, sphere_seen)], scene, np.zeros(3))[0]
+    rotation = Rotation.random(random_state=seed).as_matrix()
+    shift, scale = rng.normal(size=3) * 10, 0.003
+
+    def move(x):
+        return scale * np.asarray(x, dtype=np.float64) @ rotation.T + shift
+
+    after = scene_agreement([(move(points), move(sphere_seen))], move(scene), move(np.zeros(3)))[0]
+    assert 0.3 < before.mean() < 0.95
+    assert (before == after).all()
 
 
 def test_the_whole_sphere_agrees_and_free_space_does_not():

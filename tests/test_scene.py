@@ -192,6 +192,27 @@ def test_three_object_scene_is_named_and_completed(named):
         assert completed < observed
 
 
+def test_scene_objects_are_checked_against_the_whole_scene(named, models):
+    from scarp.geometry.free_space import CAMERA_ORIGIN, scene_agreement
+    from scarp.scene.complete import complete_scene
+
+    scene, blind = named
+    seen = complete_scene(scene.points, models, viewpoint=CAMERA_ORIGIN)
+    assert all(o.completion.free_space is None and o.completion.confidence is None for o in blind.objects)
+    assert len(seen.objects) == len(blind.objects)
+    for before, after in zip(blind.objects, seen.objects):
+        # The same completion, none of its points removed, now with its share that agrees.
+        assert np.array_equal(before.completion.points, after.completion.points)
+        assert 0.5 < after.completion.free_space <= 1 and after.completion.confidence is not None
+    matches = match_objects(scene.labels, [o.indices for o in seen.objects], len(scene.objects))
+    truths = scene_agreement([(scene.objects[k]["full"], scene.points[seen.objects[j].indices])
+                              for k, j in matches.items()], scene.points, CAMERA_ORIGIN)
+    assert min(t.mean() for t in truths) > 0.99
+    # From inside the scene it is no one camera's view: no verdicts.
+    inside = complete_scene(scene.points, models, viewpoint=scene.points.mean(axis=0))
+    assert all(o.completion.free_space is None for o in inside.objects)
+
+
 def test_far_pieces_of_one_object_are_joined(models):
     from scarp.scene.complete import complete_scene
 
@@ -248,6 +269,7 @@ def test_scene_cli_writes_a_folder_per_scene(tmp_path, rng):
         assert o["points"] == f"object_{k:02d}.ply" and (tmp_path / "out" / o["points"]).is_file()
         assert {"id", "category", "probability", "score", "observed_points", "rotation", "translation",
                 "scale"} <= set(o)
+        assert 0 < o["free_space"] <= 1 and 0 < o["confidence"] <= 1
     assert (tmp_path / "out" / "scene_completed.ply").is_file()
     again = run_scarp("complete", str(one), "--scene", "-o", str(tmp_path / "out"))
     assert again.returncode == 2 and b"--overwrite" in again.stderr
@@ -258,6 +280,9 @@ def test_scene_cli_writes_a_folder_per_scene(tmp_path, rng):
     lines = [json.loads(line) for line in piped.stdout.splitlines()]
     assert piped.returncode == 0 and [r["id"] for r in lines] == list(range(len(record["objects"])))
     assert all(len(r["matrix"]) == 4 and r["plane"] for r in lines)
+    assert [r["free_space"] for r in lines] == [o["free_space"] for o in record["objects"]]
+    blind = run_scarp("pose", str(one), "--scene", "--json", "--viewpoint", "none")
+    assert blind.returncode == 0 and all(json.loads(line)["free_space"] is None for line in blind.stdout.splitlines())
     grasped = run_scarp("grasp", str(one), "--scene", "--complete", "-o", str(tmp_path / "grasps.json"))
     assert grasped.returncode == 0, grasped.stderr
     grasps = json.loads((tmp_path / "grasps.json").read_text())

@@ -9,6 +9,10 @@ point ``p`` contradicts the view when
 - its ray runs within ``ray`` spacings of seen rays that all hit a surface further away than ``p``
   by more than ``margin`` times the seen points' RMS radius: ``p`` floats in front of what was seen.
 
+In a scene, the seen points are the whole depth image, so a point whose ray passes beside every seen
+ray inside the image saw past everything there; outside the image's edges the camera did not look,
+and an object's own size sets the margin (:func:`scene_agreement`).
+
 Rays are compared in the pinhole (gnomonic) projection onto the plane normal to the seen points'
 mean direction from the viewpoint. Only distances in that plane and ratios of lengths enter, so the
 verdicts are unchanged when the points and the viewpoint move, turn and scale together. The ray
@@ -17,6 +21,8 @@ resolution, whatever it is.
 """
 
 from __future__ import annotations
+
+from typing import Sequence
 
 import numpy as np
 
@@ -118,7 +124,8 @@ def _one_view(seen: np.ndarray, viewpoint: np.ndarray, *, hidden: float, margin:
 
 
 def free_space_agreement(points: np.ndarray, seen: np.ndarray, viewpoint: np.ndarray, *,
-                         silhouette: float = SILHOUETTE, ray: float = RAY, margin: float = MARGIN) -> np.ndarray:
+                         silhouette: float = SILHOUETTE, ray: float = RAY, margin: float = MARGIN,
+                         size: float | None = None, within_view: bool = False) -> np.ndarray:
     """Which points agree with the camera's view: neither beside its silhouette nor in front of it.
 
     Args:
@@ -127,8 +134,10 @@ def free_space_agreement(points: np.ndarray, seen: np.ndarray, viewpoint: np.nda
         viewpoint: (3,) the camera's position in the same frame.
         silhouette: how far outside the seen rays, in ray spacings, a point's ray may pass.
         ray: how close, in ray spacings, a seen ray must be to a point's ray to vouch for its range.
-        margin: how far in front of the seen surface a point may lie, in units of the seen points'
-            RMS radius.
+        margin: how far in front of the seen surface a point may lie, in units of ``size``.
+        size: the length ``margin`` is a share of; None: the seen points' RMS radius.
+        within_view: a ray beside every seen ray contradicts its point only inside the convex hull
+            of the seen rays on the image plane, as where ``seen`` is a whole depth image.
 
     Returns:
         (M,) bool, True where the point agrees. Points behind the camera agree (it saw nothing
@@ -139,7 +148,35 @@ def free_space_agreement(points: np.ndarray, seen: np.ndarray, viewpoint: np.nda
     rays = _seen_rays(seen, viewpoint)
     if rays is None:
         return np.ones(len(points), dtype=bool)
-    return _agreement(points, seen, viewpoint, rays, silhouette=silhouette, ray=ray, margin=margin)
+    return _agreement(points, viewpoint, rays, silhouette=silhouette, ray=ray,
+                      margin=margin * (_rms_radius(seen) if size is None else size),
+                      image=_image(rays) if within_view else None)
+
+
+def scene_agreement(objects: Sequence[tuple[np.ndarray, np.ndarray]], scene: np.ndarray,
+                    viewpoint: np.ndarray) -> list[np.ndarray] | None:
+    """:func:`free_space_agreement` of each object of a scene at the defaults, with the whole scene
+    as what the camera saw (``within_view``) and the RMS radius of the object's own observed points
+    as ``size``; None where the scene is not :func:`single_view` from ``viewpoint``. The rays are
+    built once for all the objects.
+
+    Args:
+        objects: (points (M_k, 3) to test, e.g. its completion; its observed points (K_k, 3)) per
+            object.
+        scene: (N, 3) every point of the depth image.
+        viewpoint: (3,) the camera's position in the same frame.
+
+    Returns:
+        One (M_k,) bool per object, True where the point agrees.
+    """
+    scene, viewpoint = np.asarray(scene, dtype=np.float64), np.asarray(viewpoint, dtype=np.float64)
+    rays = _one_view(scene, viewpoint, hidden=HIDDEN, margin=MARGIN)
+    if rays is None:
+        return None
+    image = _image(rays)
+    return [_agreement(np.asarray(points, dtype=np.float64), viewpoint, rays, silhouette=SILHOUETTE, ray=RAY,
+                       margin=MARGIN * _rms_radius(np.asarray(observed, dtype=np.float64)), image=image)
+            for points, observed in objects]
 
 
 def view_agreement(points: np.ndarray, seen: np.ndarray, viewpoint: np.ndarray) -> np.ndarray | None:
@@ -154,10 +191,21 @@ def view_agreement(points: np.ndarray, seen: np.ndarray, viewpoint: np.ndarray) 
     rays = _one_view(seen, viewpoint, hidden=HIDDEN, margin=MARGIN)
     if rays is None:
         return None
-    return _agreement(points, seen, viewpoint, rays, silhouette=SILHOUETTE, ray=RAY, margin=MARGIN)
+    return _agreement(points, viewpoint, rays, silhouette=SILHOUETTE, ray=RAY, margin=MARGIN * _rms_radius(seen))
 
 
-def _agreement(points, seen, viewpoint, rays, *, silhouette: float, ray: float, margin: float) -> np.ndarray:
+def _image(rays) -> np.ndarray:
+    """The facets (F, 3) of the convex hull of the seen rays (:func:`_seen_rays`) on the image plane:
+    ``(a, b, c)`` with ``a x + b y + c <= 0`` inside."""
+    from scipy.spatial import ConvexHull
+
+    return ConvexHull(rays[2]).equations
+
+
+def _agreement(points, viewpoint, rays, *, silhouette: float, ray: float, margin: float,
+               image: np.ndarray | None = None) -> np.ndarray:
+    """(M,) agreement of ``points`` with the seen ``rays`` (:func:`_seen_rays`); ``margin`` is a
+    length; with ``image`` (:func:`_image`), a ray beside the seen ones counts only inside it."""
     agree = np.ones(len(points), dtype=bool)
     if not len(points):
         return agree
@@ -166,8 +214,10 @@ def _agreement(points, seen, viewpoint, rays, *, silhouette: float, ray: float, 
     # One query serves both tests: the seen rays nearest first, out to the wider of the two reaches.
     distance, index = tree.query(pixels[ahead], k=16, bound=max(silhouette, ray) * spacing)
     outside = distance[:, 0] > silhouette * spacing
+    if image is not None:
+        outside &= (pixels[ahead] @ image[:, :2].T + image[:, 2] <= 1e-12 * spacing).all(axis=1)
     vouching = np.where(distance <= ray * spacing, np.append(seen_ranges, np.inf)[index], np.inf)
     nearest = vouching.min(axis=1)
-    in_front = np.isfinite(nearest) & (ranges[ahead] < nearest - margin * _rms_radius(seen))
+    in_front = np.isfinite(nearest) & (ranges[ahead] < nearest - margin)
     agree[np.flatnonzero(ahead)] = ~(outside | in_front)
     return agree

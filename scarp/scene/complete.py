@@ -12,7 +12,11 @@ that ball's radius; pieces that each lie in the other's ball are one
 object outright. Two objects do not fit one shape, so the joint
 completion explains much less of them. Nearest pairs go first, until
 no pair joins. Where the scene has a table, tabletop categories then get
-the gravity prior of :mod:`scarp.scene.gravity`.
+the gravity prior of :mod:`scarp.scene.gravity`. Given the camera's
+position, each completion's ``free_space`` is the share of its points that
+the whole scene does not contradict (:func:`~scarp.geometry.free_space.scene_agreement`);
+none is removed, since on generated validation scenes removing them raised
+the CD (docs/scenes.md).
 """
 
 from __future__ import annotations
@@ -57,7 +61,8 @@ class SceneResult:
 
 def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True, join: float = 0.8,
                    reach: float = 20.0, within: float = 0.85, join_within: float = 0.5, join_far: float = 0.9,
-                   nested: float = 0.95, seed: int = 0, min_points: int = 64) -> SceneResult:
+                   nested: float = 0.95, seed: int = 0, min_points: int = 64,
+                   viewpoint: np.ndarray | None = None) -> SceneResult:
     """Segment a scene and complete each object.
 
     Args:
@@ -76,6 +81,8 @@ def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True
             one object whatever the joint completion explains: each piece's shape prior already
             holds the other (the walls of a basket whose floor went with the table).
         seed, min_points: as in :func:`~scarp.scene.segment.segment_scene`.
+        viewpoint: (3,) the camera's position in the scene's frame, for each completion's
+            ``free_space``; None (or a scene that is not one view from it) leaves them None.
     """
     from scarp.data.shapes import CATEGORIES
     from scarp.inference.batch import best_completions
@@ -98,7 +105,23 @@ def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True
             completion, stood = with_gravity(completion, segmentation.plane, points[indices][completion.kept])
         result.append(SceneObject(indices, completion, stood))
     result.sort(key=lambda o: len(o.indices), reverse=True)
+    if viewpoint is not None:
+        result = _with_free_space(points, result, viewpoint)
     return SceneResult(segmentation.plane, result, segmentation.dropped)
+
+
+def _with_free_space(points: np.ndarray, objects: list[SceneObject], viewpoint: np.ndarray) -> list[SceneObject]:
+    """``objects`` whose completions carry the share of their points that the scene ``points`` (N, 3),
+    seen from ``viewpoint`` (3,), does not contradict; as they were where it is not one view."""
+    from dataclasses import replace
+
+    from scarp.geometry.free_space import scene_agreement
+
+    agreements = scene_agreement([(o.completion.points, points[o.indices]) for o in objects], points, viewpoint)
+    if agreements is None:
+        return objects
+    return [replace(o, completion=replace(o.completion, free_space=float(a.mean())))
+            for o, a in zip(objects, agreements)]
 
 
 def _join_pieces(points: np.ndarray, pieces: list[np.ndarray], completions: list[Completion], models: Sequence, *,

@@ -6,7 +6,9 @@ true object (a second piece of one, or a piece of table) is spurious. For a
 matched object: whether its category is right, and the CD-L2 x 10³ (both
 clouds divided by the true scale, as in the conventions) of its completion,
 of what ``object_NN`` files hold (the completion and its observed points) and
-of its observed points against its full truth.
+of its observed points against its full truth. The scenes are in their camera's
+frame, so each completion's ``free_space`` is measured from the origin; the same
+test of the true surface, which should agree wholly, checks the test.
 """
 
 from __future__ import annotations
@@ -49,9 +51,12 @@ def evaluate_scenes(*, folder: str | os.PathLike, models: Sequence, limit: int =
         ``scenes``, ``objects``, ``found`` and ``spurious`` (shares of the true and of the found
         objects), ``category_accuracy``, ``cd_x1e3``, ``written_cd_x1e3`` (completion and observed
         points) and ``observed_cd_x1e3`` (means over the matched objects), ``cd_ratio`` and
-        ``written_cd_ratio`` (over the observed one), ``seconds_per_scene`` and ``per_category``.
+        ``written_cd_ratio`` (over the observed one), ``free_space`` and ``truth_free_space`` (mean
+        shares of the completions' and of the true surfaces' points that the scene does not
+        contradict; None for scenes that are not one view), ``seconds_per_scene`` and ``per_category``.
     """
     from scarp.data.scene import load_scene
+    from scarp.geometry.free_space import CAMERA_ORIGIN, scene_agreement
     from scarp.metrics import chamfer_distance
     from scarp.scene.complete import complete_scene
 
@@ -63,12 +68,14 @@ def evaluate_scenes(*, folder: str | os.PathLike, models: Sequence, limit: int =
     for path in paths:
         scene = load_scene(path)
         start = time.perf_counter()
-        result = complete_scene(scene.points, models, gravity=gravity)
+        result = complete_scene(scene.points, models, gravity=gravity, viewpoint=CAMERA_ORIGIN)
         seconds.append(time.perf_counter() - start)
         matches = match_objects(scene.labels, [o.indices for o in result.objects], len(scene.objects))
+        truth_agreement = scene_agreement([(scene.objects[k]["full"], scene.points[result.objects[j].indices])
+                                           for k, j in matches.items()], scene.points, CAMERA_ORIGIN)
         truths += len(scene.objects)
         found_count += len(result.objects)
-        for k, j in matches.items():
+        for n, (k, j) in enumerate(matches.items()):
             truth, found = scene.objects[k], result.objects[j]
             s = truth["scale"]
             full = np.asarray(truth["full"], dtype=np.float64) / s
@@ -76,7 +83,8 @@ def evaluate_scenes(*, folder: str | os.PathLike, models: Sequence, limit: int =
                              cd=1e3 * chamfer_distance(found.completion.points / s, full),
                              written=1e3 * chamfer_distance(found.completion.with_observed / s, full),
                              observed=1e3 * chamfer_distance(scene.points[found.indices].astype(np.float64) / s, full),
-                             upright=found.upright))
+                             upright=found.upright, free_space=found.completion.free_space,
+                             truth_free_space=None if truth_agreement is None else float(truth_agreement[n].mean())))
         if progress:
             progress(1)
 
@@ -86,7 +94,9 @@ def evaluate_scenes(*, folder: str | os.PathLike, models: Sequence, limit: int =
         return dict(matched=len(selected), category_accuracy=float(np.mean([r["right"] for r in selected])),
                     cd_x1e3=float(cd), observed_cd_x1e3=float(observed), cd_ratio=float(cd / observed),
                     written_cd_x1e3=float(written), written_cd_ratio=float(written / observed),
-                    upright=float(np.mean([r["upright"] for r in selected])))
+                    upright=float(np.mean([r["upright"] for r in selected])),
+                    free_space=_mean([r["free_space"] for r in selected]),
+                    truth_free_space=_mean([r["truth_free_space"] for r in selected]))
 
     if not rows:
         raise ScarpError(f"{folder}: no object was found in any scene")
@@ -95,3 +105,9 @@ def evaluate_scenes(*, folder: str | os.PathLike, models: Sequence, limit: int =
                 seconds_per_scene=float(np.mean(seconds)), **summary(rows),
                 per_category={c: summary([r for r in rows if r["category"] == c])
                               for c in sorted({r["category"] for r in rows})})
+
+
+def _mean(values: list) -> float | None:
+    """The mean of the values that are not None; None where all are."""
+    known = [v for v in values if v is not None]
+    return float(np.mean(known)) if known else None

@@ -39,11 +39,17 @@ def scene_models(*, category: str, weights: str | None, refine: bool = True):
 
 
 def _notes(source: str, result, summary: Summary) -> None:
+    from scarp.inference.batch import low_confidence_note
+
     if result.plane is None:
         summary.notes.append(f"{source}: no table found; its objects were split by clustering alone, "
                              "without the gravity prior")
     if not result.objects:
         summary.notes.append(f"{source}: no object found" + (" on the table" if result.plane is not None else ""))
+    for k, found in enumerate(result.objects):
+        note = low_confidence_note(f"{source} object {k}", found.completion)
+        if note:
+            summary.notes.append(note)
 
 
 def scene_record(source: str, result, suffix: str) -> dict:
@@ -53,6 +59,7 @@ def scene_record(source: str, result, suffix: str) -> dict:
     for k, found in enumerate(result.objects):
         c = found.completion
         objects.append(dict(id=k, category=c.category, probability=c.probability, score=c.score,
+                            free_space=c.free_space, typicality=c.typicality, confidence=c.confidence,
                             points=f"object_{k:02d}{suffix}", observed_points=int(len(found.indices)),
                             rotation=c.rotation.tolist(), translation=c.translation.tolist(), scale=c.scale,
                             upright=found.upright))
@@ -88,27 +95,30 @@ def _write_scene(folder: Path, points: np.ndarray, result, record: dict, *, suff
         raise
 
 
-def _scenes(items: Sequence, format: str | None, sample: int | None, summary: Summary):
-    """(item, points) of every scene of ``items`` (:func:`expand_inputs`) that reads; failures go
-    to ``summary``."""
+def _scenes(items: Sequence, format: str | None, sample: int | None, summary: Summary, viewpoint: str | tuple):
+    """(item, points, camera) of every scene of ``items`` (:func:`expand_inputs`) that reads, with
+    the camera's position that ``viewpoint`` gives (:func:`~scarp.inference.batch.viewpoint_of`);
+    failures go to ``summary``."""
+    from scarp.inference.batch import viewpoint_of
     from scarp.io import read_points
 
     if sum(item.source == "-" for item in items) > 1:
         raise ScarpError("'-' (stdin) can be given once")
     for item in items:
         try:
-            cloud = read_points(item.source, format=format if item.source == "-" else None, sample=sample).points
+            cloud = read_points(item.source, format=format if item.source == "-" else None, sample=sample)
         except ScarpError as error:
             summary.failures.append((item.source, str(error)))
             continue
-        yield item, np.asarray(cloud, dtype=np.float64)
+        yield item, np.asarray(cloud.points, dtype=np.float64), viewpoint_of(viewpoint, cloud)
 
 
 def complete_scenes(*, inputs: Sequence[str], out: str, category: str = "auto", weights: str | None = None,
                     merge: bool = False, observed: bool = True, format: str | None = None, glob: str = "*",
                     sample: int | None = None, refine: bool = True, gravity: bool = True, overwrite: bool = False,
-                    progress: Callable[[int], None] | None = None) -> Summary:
-    """Complete every object of every scene and write each scene's folder (see the module docstring)."""
+                    viewpoint: str | tuple = "auto", progress: Callable[[int], None] | None = None) -> Summary:
+    """Complete every object of every scene and write each scene's folder (see the module docstring);
+    ``viewpoint`` (as ``scarp complete --viewpoint``) places the camera for the objects' ``free_space``."""
     from scarp.inference.files import output_suffix
     from scarp.io import format_of
     from scarp.scene.complete import complete_scene
@@ -121,11 +131,11 @@ def complete_scenes(*, inputs: Sequence[str], out: str, category: str = "auto", 
     single = len(items) == 1 and not any(Path(i).is_dir() for i in inputs)
     models = scene_models(category=category, weights=weights, refine=refine)
     summary = Summary()
-    for item, points in _scenes(items, format, sample, summary):
+    for item, points, camera in _scenes(items, format, sample, summary, viewpoint):
         folder = Path(out) if single else Path(out) / item.relative.with_suffix("")
         suffix = output_suffix(item, format)
         try:
-            result = complete_scene(points, models, gravity=gravity)
+            result = complete_scene(points, models, gravity=gravity, viewpoint=camera)
             _notes(item.source, result, summary)
             record = scene_record(item.source, result, suffix)
             _write_scene(folder, points, result, record, suffix=suffix, format=format, merge=merge,
@@ -142,16 +152,16 @@ def complete_scenes(*, inputs: Sequence[str], out: str, category: str = "auto", 
 
 def pose_scenes(*, inputs: Sequence[str], category: str = "auto", weights: str | None = None, glob: str = "*",
                 format: str | None = None, sample: int | None = None, refine: bool = True, gravity: bool = True,
-                summary: Summary | None = None) -> Iterator[dict]:
+                viewpoint: str | tuple = "auto", summary: Summary | None = None) -> Iterator[dict]:
     """One pose record per object of every scene (``scarp pose --json`` fields plus ``id``,
     ``upright`` and ``plane``); failures go to ``summary``."""
     from scarp.scene.complete import complete_scene
 
     summary = summary if summary is not None else Summary()
     models = scene_models(category=category, weights=weights, refine=refine)
-    for item, points in _scenes(expand_inputs(inputs, glob=glob), format, sample, summary):
+    for item, points, camera in _scenes(expand_inputs(inputs, glob=glob), format, sample, summary, viewpoint):
         try:
-            result = complete_scene(points, models, gravity=gravity)
+            result = complete_scene(points, models, gravity=gravity, viewpoint=camera)
         except ScarpError as error:
             summary.failures.append((item.source, str(error)))
             continue
