@@ -119,8 +119,11 @@ def test_the_scene_does_not_contradict_the_object_it_holds_but_space_it_saw_thro
                             scene, np.zeros(3))
     assert agree[0].mean() > 0.99
     assert agree[1].tolist() == [False, False, False, False, True, True]
-    # A merged scan (two sides seen) is no one view: no verdicts.
+    # A merged scan (two sides seen) is no one view, and one row of pixels spans no image: no verdicts.
     assert scene_agreement([(full, sphere_seen)], np.vstack([scene, full]), np.zeros(3)) is None
+    row = np.stack([np.linspace(-0.6, 0.6, 200), np.zeros(200), np.full(200, 2.0)], axis=1)
+    assert scene_agreement([(0.5 * row[:10], row[:20])], row, np.zeros(3)) is None
+    assert free_space_agreement(0.5 * row[:10], row, np.zeros(3), within_view=True).all()
 
 
 @pytest.mark.parametrize("seed", [9, 10])

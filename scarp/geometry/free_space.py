@@ -146,11 +146,11 @@ def free_space_agreement(points: np.ndarray, seen: np.ndarray, viewpoint: np.nda
     points = np.asarray(points, dtype=np.float64)
     seen, viewpoint = np.asarray(seen, dtype=np.float64), np.asarray(viewpoint, dtype=np.float64)
     rays = _seen_rays(seen, viewpoint)
-    if rays is None:
+    image = _image(rays) if within_view and rays is not None else None
+    if rays is None or (within_view and image is None):
         return np.ones(len(points), dtype=bool)
     return _agreement(points, viewpoint, rays, silhouette=silhouette, ray=ray,
-                      margin=margin * (_rms_radius(seen) if size is None else size),
-                      image=_image(rays) if within_view else None)
+                      margin=margin * (_rms_radius(seen) if size is None else size), image=image)
 
 
 def scene_agreement(objects: Sequence[tuple[np.ndarray, np.ndarray]], scene: np.ndarray,
@@ -167,13 +167,14 @@ def scene_agreement(objects: Sequence[tuple[np.ndarray, np.ndarray]], scene: np.
         viewpoint: (3,) the camera's position in the same frame.
 
     Returns:
-        One (M_k,) bool per object, True where the point agrees.
+        One (M_k,) bool per object, True where the point agrees; None where the image spans no
+        area either (a single row of pixels).
     """
     scene, viewpoint = np.asarray(scene, dtype=np.float64), np.asarray(viewpoint, dtype=np.float64)
     rays = _one_view(scene, viewpoint, hidden=HIDDEN, margin=MARGIN)
-    if rays is None:
+    image = None if rays is None else _image(rays)
+    if image is None:
         return None
-    image = _image(rays)
     return [_agreement(np.asarray(points, dtype=np.float64), viewpoint, rays, silhouette=SILHOUETTE, ray=RAY,
                        margin=MARGIN * _rms_radius(np.asarray(observed, dtype=np.float64)), image=image)
             for points, observed in objects]
@@ -194,12 +195,15 @@ def view_agreement(points: np.ndarray, seen: np.ndarray, viewpoint: np.ndarray) 
     return _agreement(points, viewpoint, rays, silhouette=SILHOUETTE, ray=RAY, margin=MARGIN * _rms_radius(seen))
 
 
-def _image(rays) -> np.ndarray:
+def _image(rays) -> np.ndarray | None:
     """The facets (F, 3) of the convex hull of the seen rays (:func:`_seen_rays`) on the image plane:
-    ``(a, b, c)`` with ``a x + b y + c <= 0`` inside."""
-    from scipy.spatial import ConvexHull
+    ``(a, b, c)`` with ``a x + b y + c <= 0`` inside; None where the rays span no area (one row)."""
+    from scipy.spatial import ConvexHull, QhullError
 
-    return ConvexHull(rays[2]).equations
+    try:
+        return ConvexHull(rays[2]).equations
+    except QhullError:
+        return None
 
 
 def _agreement(points, viewpoint, rays, *, silhouette: float, ray: float, margin: float,

@@ -105,7 +105,7 @@ def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True
             completion, stood = with_gravity(completion, segmentation.plane, points[indices][completion.kept])
         result.append(SceneObject(indices, completion, stood))
     result.sort(key=lambda o: len(o.indices), reverse=True)
-    if viewpoint is not None:
+    if viewpoint is not None and result:
         result = _with_free_space(points, result, viewpoint)
     return SceneResult(segmentation.plane, result, segmentation.dropped)
 
