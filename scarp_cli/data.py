@@ -24,6 +24,7 @@ FlyingOpt = Annotated[float, typer.Option("--flying", help="Fraction of depth-ed
 StrayOpt = Annotated[float, typer.Option("--stray", help="Largest fraction of stray points in a view (each view draws its own).")]
 StretchOpt = Annotated[float, typer.Option("--stretch", help="Shape augmentation for training data: each view sees the shape scaled along each canonical axis by a log-uniform factor in [1/S, S] (1: as it is).")]
 DeformOpt = Annotated[float, typer.Option("--deform", help="Shape augmentation for training data: each view sees the shape bent by a smooth free-form deformation whose control points move by this standard deviation (radius 1; 0: as it is; symmetries about z are kept).")]
+FamiliesOpt = Annotated[str, typer.Option("--families", help="base: the category's generator; wide: half the shapes from extra families (flat bottles, ramekins, tins, armchairs, office chairs, sailing ships, jets, vans...); wide2: half from a second set (deep bowls, squeeze tubes, faceted revolved bodies, longships, liners); docs/data.md.")]
 MeshesYUpOpt = Annotated[Optional[list[str]], typer.Option("--y-up", help="With --meshes: meshes whose file name matches this glob are y-up (repeat for more).")]
 
 
@@ -63,7 +64,7 @@ def data_synth_command(
     stray: StrayOpt = 0.03,
     stretch: StretchOpt = 1.0,
     deform: DeformOpt = 0.0,
-    families: Annotated[str, typer.Option("--families", help="base: the category's generator; wide: half the shapes from extra families (flat bottles, ramekins, tins, armchairs, office chairs, sailing ships, jets, vans...); wide2: half from a second set (deep bowls, squeeze tubes, faceted revolved bodies, longships, liners); docs/data.md.")] = "base",
+    families: FamiliesOpt = "base",
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Replace a non-empty --out.")] = False,
     ray: Annotated[Optional[str], typer.Option("--ray", help="Generate the shards as Ray tasks: local, auto or ray://host:port (every node must see --out). Needs pip install 'scarp[ray]'.")] = None,
 ) -> None:
@@ -145,6 +146,7 @@ def data_scene_command(
     dropout: DropoutOpt = 0.05,
     meshes: Annotated[Optional[str], typer.Option("--meshes", help="Draw the objects from the meshes of FOLDER/<category>/ (e.g. ../shared/real_objects) instead of generated shapes.")] = None,
     y_up: MeshesYUpOpt = None,
+    families: FamiliesOpt = "base",
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Write into a non-empty --out.")] = False,
 ) -> None:
     """Generate tabletop scenes: two to five test-split objects of the tabletop categories on a table,
@@ -152,7 +154,7 @@ def data_scene_command(
     from scarp.data.scene import SceneConfig, load_library, write_scenes
 
     config = SceneConfig(objects=objects, lying=lying, width=width, height=height, range_noise=noise,
-                         dropout=dropout).check()
+                         dropout=dropout, families=families).check()
     library = load_library(meshes, y_up=y_up or ()) if meshes else None
     with counting_progress("scenes") as progress:
         task = progress.add_task("scenes", total=n)
@@ -170,18 +172,20 @@ def data_scene_pieces_command(
     seed: Annotated[int, typer.Option("--seed", help="Master seed.")] = 1,
     meshes: Annotated[Optional[str], typer.Option("--meshes", help="Draw every split's objects from the meshes of FOLDER/<category>/ instead of generated shapes (training meshes only, e.g. data/meshes/links/train).")] = None,
     y_up: MeshesYUpOpt = None,
+    families: FamiliesOpt = "base",
 ) -> None:
     """Classifier training data from generated scenes: every piece the scene segmentation finds, and
     each object's pieces together, as `scarp complete --scene` feeds them to the classifier. Pass the
     category folders to `scarp train-classifier --data` beside the `scarp data synth` datasets."""
-    from scarp.data.scene import load_library
+    from scarp.data.scene import SceneConfig, load_library
     from scarp.train.scene_pieces import write_scene_pieces
 
+    config = SceneConfig(families=families).check()
     library = load_library(meshes, y_up=y_up or ()) if meshes else None
     with counting_progress("scenes") as progress:
         task = progress.add_task("scenes", total=train + val)
-        counts = write_scene_pieces(out=out, scenes={"train": train, "val": val}, seed=seed, library=library,
-                                    progress=lambda k: progress.advance(task, k))
+        counts = write_scene_pieces(out=out, scenes={"train": train, "val": val}, seed=seed, config=config,
+                                    library=library, progress=lambda k: progress.advance(task, k))
     say(f"wrote {out}: " + ", ".join(f"{name} {count}" for name, count in counts.items()))
 
 

@@ -66,6 +66,26 @@ def test_generated_scenes_are_reproducible_and_consistent(tmp_path):
         SceneConfig(categories=("plane",)).check()
 
 
+def test_scenes_draw_a_recipes_extra_families(tmp_path):
+    from scarp.data.shapes import make_shape
+
+    wide = SceneConfig(objects=(3, 3), width=200, height=150, families="wide2")
+    drawn = []
+    for seed in range(4):
+        base, extra = make_scene(seed, SMALL), make_scene(seed, wide)
+        families = [make_shape(o["category"], int(o["source"]), families="wide2").params.get("family")
+                    for o in extra.objects]
+        # The same objects are drawn; only those whose seed picks an extra family change the scene.
+        assert [o["category"] for o in base.objects] == [o["category"] for o in extra.objects]
+        assert np.array_equal(base.points, extra.points) == all(f is None for f in families)
+        drawn += families
+    assert any(drawn) and not all(drawn)
+    with pytest.raises(ScarpError, match="--families"):
+        SceneConfig(families="wide9").check()
+    failed = run_scarp("data", "scene-pieces", "--out", str(tmp_path / "p"), "--families", "wide9")
+    assert failed.returncode == 2 and b"--families" in failed.stderr and not (tmp_path / "p").exists()
+
+
 def test_scene_pieces_of_a_mesh_library_hold_its_categories_alone(tmp_path):
     import trimesh
 
@@ -211,6 +231,24 @@ def test_scene_objects_are_checked_against_the_whole_scene(named, models):
     # From inside the scene it is no one camera's view: no verdicts.
     inside = complete_scene(scene.points, models, viewpoint=scene.points.mean(axis=0))
     assert all(o.completion.free_space is None for o in inside.objects)
+
+
+def test_scene_evaluation_counts_what_each_object_was_named(models, tmp_path):
+    from scarp.scene.evaluate import evaluate_scenes
+
+    write_scenes(out=tmp_path / "s", n=2, seed=0, config=SMALL)
+    figures = evaluate_scenes(folder=tmp_path / "s", models=models)
+    truths = [o["category"] for k in range(2) for o in load_scene(tmp_path / "s" / f"scene_{k:04d}.npz").objects]
+    assert figures["scenes"] == 2 and figures["objects"] == len(truths) == 6
+    per_category = figures["per_category"]
+    assert sum(v["matched"] for v in per_category.values()) == figures["matched"] == round(figures["found"] * 6)
+    right = 0
+    for name, v in per_category.items():
+        assert name in truths and sum(v["named"].values()) == v["matched"]
+        assert v["category_accuracy"] == v["named"].get(name, 0) / v["matched"]
+        right += v["named"].get(name, 0)
+    assert np.isclose(figures["category_accuracy"], right / figures["matched"])
+    assert figures["free_space"] is not None and 0 < figures["truth_free_space"] <= 1
 
 
 def test_far_pieces_of_one_object_are_joined(models):

@@ -53,6 +53,9 @@ class SceneConfig:
         dropout: fraction of pixels dropped at random.
         n_full: truth points per object.
         split: the split of the generated shapes drawn (``test``; ``train`` for training data).
+        families: the generators' recipe (:func:`~scarp.data.shapes.make_shape`): ``base``, or
+            ``wide`` / ``wide2`` to draw a share of the objects from the extra families (deep bowls,
+            ramekins, flat bottles, tins...).
     """
 
     objects: tuple[int, int] = (2, 5)
@@ -69,6 +72,7 @@ class SceneConfig:
     dropout: float = 0.05
     n_full: int = 2048
     split: str = "test"
+    families: str = "base"
 
     def check(self) -> "SceneConfig":
         """Raise ScarpError for a parameter outside its range; return self."""
@@ -77,9 +81,11 @@ class SceneConfig:
         if not self.categories or any(c not in SIZES for c in self.categories):
             raise ScarpError(f"scene categories must be among {', '.join(SIZES)}, not {', '.join(self.categories)}")
         from scarp.data.records import SPLITS
+        from scarp.data.shapes import check_families
 
         if self.split not in SPLITS:
             raise ScarpError(f"split must be one of {', '.join(SPLITS)}, not {self.split!r}")
+        check_families(self.families)
         if not 0 <= self.lying <= 1 or not 0 <= self.gap[0] <= self.gap[1]:
             raise ScarpError("lying must lie in [0, 1] and the gap range be ordered and non-negative")
         if self.width < 8 or self.height < 8 or not 1 <= self.fov_deg < 180:
@@ -195,7 +201,7 @@ def make_scene(seed: int, config: SceneConfig = SceneConfig(),
     for _ in range(count):
         name = str(rng.choice(names))
         if library is None:
-            generated = make_shape(name, next(seeds))
+            generated = make_shape(name, next(seeds), families=config.families)
             shape = (generated.vertices, generated.faces, generated.seed)
         else:
             shape = library[name][int(rng.integers(len(library[name])))]

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 import time
+from collections import Counter
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -53,7 +54,9 @@ def evaluate_scenes(*, folder: str | os.PathLike, models: Sequence, limit: int =
         points) and ``observed_cd_x1e3`` (means over the matched objects), ``cd_ratio`` and
         ``written_cd_ratio`` (over the observed one), ``free_space`` and ``truth_free_space`` (mean
         shares of the completions' and of the true surfaces' points that the scene does not
-        contradict; None for scenes that are not one view), ``seconds_per_scene`` and ``per_category``.
+        contradict; None for scenes that are not one view), ``seconds_per_scene`` and ``per_category``
+        (the same figures over each true category's objects, and ``named``: how many of them were
+        named each category, most first).
     """
     from scarp.data.scene import load_scene
     from scarp.geometry.free_space import CAMERA_ORIGIN, scene_agreement
@@ -79,7 +82,8 @@ def evaluate_scenes(*, folder: str | os.PathLike, models: Sequence, limit: int =
             truth, found = scene.objects[k], result.objects[j]
             s = truth["scale"]
             full = np.asarray(truth["full"], dtype=np.float64) / s
-            rows.append(dict(category=truth["category"], right=found.completion.category == truth["category"],
+            rows.append(dict(category=truth["category"], named=found.completion.category,
+                             right=found.completion.category == truth["category"],
                              cd=1e3 * chamfer_distance(found.completion.points / s, full),
                              written=1e3 * chamfer_distance(found.completion.with_observed / s, full),
                              observed=1e3 * chamfer_distance(scene.points[found.indices].astype(np.float64) / s, full),
@@ -98,13 +102,16 @@ def evaluate_scenes(*, folder: str | os.PathLike, models: Sequence, limit: int =
                     free_space=_mean([r["free_space"] for r in selected]),
                     truth_free_space=_mean([r["truth_free_space"] for r in selected]))
 
+    def of_category(name: str) -> dict:
+        mine = [r for r in rows if r["category"] == name]
+        return dict(summary(mine), named=dict(Counter(r["named"] for r in mine).most_common()))
+
     if not rows:
         raise ScarpError(f"{folder}: no object was found in any scene")
     return dict(scenes=len(paths), objects=truths, found=len(rows) / truths,
                 spurious=(found_count - len(rows)) / max(found_count, 1), gravity=gravity,
                 seconds_per_scene=float(np.mean(seconds)), **summary(rows),
-                per_category={c: summary([r for r in rows if r["category"] == c])
-                              for c in sorted({r["category"] for r in rows})})
+                per_category={c: of_category(c) for c in sorted({r["category"] for r in rows})})
 
 
 def _mean(values: list) -> float | None:
