@@ -17,9 +17,9 @@ from scarp.scene.gravity import least_rotation, upright  # noqa: E402
 from scarp.scene.segment import heights, segment_scene  # noqa: E402
 
 SMALL = SceneConfig(objects=(3, 3), width=200, height=150)
-# Scene 1 of SMALL is one whose three objects the shipped models name right (of scenes 0-11, so are 3,
-# 4, 6, 7 and 10, and 30 of their 36 objects are named right); docs/scenes.md has the figures on
-# generated scenes as a whole.
+# Scene 1 of SMALL is one whose three objects the shipped models name right, as three objects (of
+# scenes 0-11, so are 3-8, 10 and 11, and 31 of their 36 objects are named right); docs/scenes.md has
+# the figures on generated scenes as a whole.
 NAMED = 1
 
 
@@ -294,6 +294,25 @@ def test_nested_pieces_are_one_object_whatever_the_joint_completion_explains(rng
                               join=0.8, within=2.0, join_within=0.5, join_far=10.0, nested=0.95)
         assert len(groups) == expected
     assert np.array_equal(groups[0][0], pieces[0]) and np.array_equal(groups[1][0], pieces[1])
+
+
+def test_a_near_piece_explained_badly_does_not_lower_the_bar_for_joining(rng):
+    from scarp.scene.complete import _join_pieces
+
+    # Two blobs 5 cm apart, their completions 1 cm balls: near, and neither inside the other's ball.
+    points = np.concatenate([rng.normal(scale=0.003, size=(100, 3)), rng.normal(scale=0.003, size=(50, 3)) + [0.05, 0, 0]])
+    pieces = [np.arange(100), np.arange(100, 150)]
+    own = [_BallCompleter(0.01, 0.95).complete([points[pieces[0]]])[0],
+           _BallCompleter(0.01, 0.3).complete([points[pieces[1]]])[0]]
+    options = dict(reach=0.1, join=0.8, within=0.85, join_within=0.5, join_far=0.9, nested=0.95)
+    # The pieces' own completions explain (100 * 0.95 + 50 * 0.3) / 150 = 0.73 of their points; 0.8 of
+    # that (0.59) is not enough: the joint one must reach 0.8 of the better piece's 0.95 (0.76).
+    assert len(_join_pieces(points, pieces, own, [_BallCompleter(0.03, 0.7)], **options)) == 2
+    joined = _join_pieces(points, pieces, own, [_BallCompleter(0.03, 0.77)], **options)
+    assert len(joined) == 1 and np.array_equal(joined[0][0], np.arange(150))
+    # Where one piece lies in the ball of the other's completion, the share of both still sets the bar.
+    inside = [_BallCompleter(0.06, 0.95).complete([points[pieces[0]]])[0], own[1]]
+    assert len(_join_pieces(points, pieces, inside, [_BallCompleter(0.03, 0.4)], **options)) == 1
 
 
 def test_scene_cli_writes_a_folder_per_scene(tmp_path, rng):

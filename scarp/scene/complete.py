@@ -70,13 +70,15 @@ def complete_scene(points: np.ndarray, models: Sequence, *, gravity: bool = True
         models: what :func:`scarp.inference.batch.completers` returns.
         gravity: use the table's normal as the up axis of tabletop objects where it explains them.
         join, reach: two pieces less than ``reach`` point spacings apart are one object when one
-            completion of both explains at least ``join`` times the share of their points that
-            their own completions explain.
+            completion of both explains a share of their points at least ``join`` times the share
+            of the better-explained piece's points that its own completion explains.
         within, join_within: at any distance, where a share ``within`` of one piece lies in the other's
-            :func:`completed_ball`, ``join_within`` times is enough: the shape prior already says
-            that the object reaches there.
-        join_far: the multiple needed by pieces further apart than ``reach`` but nearer than the
-            radius of either's :func:`completed_ball`.
+            :func:`completed_ball`, ``join_within`` times the share of both pieces' points that their
+            own completions explain is enough: the shape prior already says that the object reaches
+            there.
+        join_far: the multiple, of the better-explained piece's share as for ``join``, needed by
+            pieces further apart than ``reach`` but nearer than the radius of either's
+            :func:`completed_ball`.
         nested: where a share ``nested`` of each piece lies in the other's completed ball, they are
             one object whatever the joint completion explains: each piece's shape prior already
             holds the other (the walls of a basket whose floor went with the table).
@@ -147,19 +149,24 @@ def _join_pieces(points: np.ndarray, pieces: list[np.ndarray], completions: list
                 gap = float(trees[i].query(points[groups[j][0]], k=1)[0].min())
                 (ci, ri), (cj, rj) = balls[i], balls[j]
                 shares = (_inside(points[groups[j][0]], ci, ri), _inside(points[groups[i][0]], cj, rj))
+                # The last field: joined by nearness alone, not because the shape prior reaches there.
                 if min(shares) >= nested:
-                    pairs.append((gap, i, j, key, 0.0))
+                    pairs.append((gap, i, j, key, 0.0, False))
                 elif max(shares) >= within:
-                    pairs.append((gap, i, j, key, join_within))
+                    pairs.append((gap, i, j, key, join_within, False))
                 elif gap <= reach:
-                    pairs.append((gap, i, j, key, join))
+                    pairs.append((gap, i, j, key, join, True))
                 elif gap <= max(ri, rj):
-                    pairs.append((gap, i, j, key, join_far))
-        for _, i, j, key, needed in sorted(pairs):
+                    pairs.append((gap, i, j, key, join_far, True))
+        for _, i, j, key, needed, near in sorted(pairs):
             (a, first), (b, second) = groups[i], groups[j]
             union = np.sort(np.concatenate([a, b]))
             both = best_completions(models, [points[union]])[0]
-            if both.score >= needed * (len(a) * first.score + len(b) * second.score) / len(union):
+            # By nearness, a piece that its own completion explains badly must not lower the bar: the
+            # joint completion is held to the better-explained piece.
+            reference = (max(first.score, second.score) if near else
+                         (len(a) * first.score + len(b) * second.score) / len(union))
+            if both.score >= needed * reference:
                 groups[i] = (union, both)
                 del groups[j]
                 break
