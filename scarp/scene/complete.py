@@ -5,8 +5,9 @@ completes every piece in one batch, then joins pieces with the shape prior.
 One object often comes in pieces: the two sides of an object another one
 hides in part, a mug's handle seen apart from its body. Two pieces near each
 other (``reach`` point spacings) are completed as one; where that one
-completion explains their points nearly as well as their own two do
-(``join``), they are one object. Pieces further apart are tried too where
+completion explains their points nearly as well (``join``) as the
+better-explained piece's own completion explains it, they are one object
+(a piece explained badly must not lower the bar). Pieces further apart are tried too where
 one lies in the ball that holds the other's completion, or nearer than
 that ball's radius; pieces that each lie in the other's ball are one
 object outright. Two objects do not fit one shape, so the joint
@@ -129,8 +130,8 @@ def _with_free_space(points: np.ndarray, objects: list[SceneObject], viewpoint: 
 def _join_pieces(points: np.ndarray, pieces: list[np.ndarray], completions: list[Completion], models: Sequence, *,
                  reach: float, join: float, within: float, join_within: float, join_far: float,
                  nested: float) -> list[tuple[np.ndarray, Completion]]:
-    """Pieces joined, nearest pairs first, while one completion explains a pair nearly as well as its two
-    do (:func:`complete_scene` says how nearly)."""
+    """Pieces joined, nearest pairs first, while one completion explains a pair nearly as well as its
+    pieces' own completions do (:func:`complete_scene` says how nearly, and against which)."""
     from scipy.spatial import cKDTree
 
     from scarp.inference.batch import best_completions
