@@ -24,7 +24,7 @@ FlyingOpt = Annotated[float, typer.Option("--flying", help="Fraction of depth-ed
 StrayOpt = Annotated[float, typer.Option("--stray", help="Largest fraction of stray points in a view (each view draws its own).")]
 StretchOpt = Annotated[float, typer.Option("--stretch", help="Shape augmentation for training data: each view sees the shape scaled along each canonical axis by a log-uniform factor in [1/S, S] (1: as it is).")]
 DeformOpt = Annotated[float, typer.Option("--deform", help="Shape augmentation for training data: each view sees the shape bent by a smooth free-form deformation whose control points move by this standard deviation (radius 1; 0: as it is; symmetries about z are kept).")]
-FamiliesOpt = Annotated[str, typer.Option("--families", help="base: the category's generator; wide: half the shapes from extra families (flat bottles, ramekins, tins, armchairs, office chairs, sailing ships, jets, vans...); wide2: half from a second set (deep bowls, squeeze tubes, faceted revolved bodies, longships, liners); docs/data.md.")]
+FamiliesOpt = Annotated[str, typer.Option("--families", help="base: the category's generator; wide: half the shapes from extra families (flat bottles, ramekins, tins, armchairs, office chairs, sailing ships, jets, vans...); wide2: half from a second set (deep bowls, squeeze tubes, faceted revolved bodies, longships, liners); wide3: half from a third (tall cans, sloped bottles, tall mugs); docs/data.md.")]
 MeshesYUpOpt = Annotated[Optional[list[str]], typer.Option("--y-up", help="With --meshes: meshes whose file name matches this glob are y-up (repeat for more).")]
 
 

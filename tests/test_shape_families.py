@@ -1,4 +1,4 @@
-"""The ``wide`` and ``wide2`` recipes' extra shape families and the free-form deformation."""
+"""The ``wide``, ``wide2`` and ``wide3`` recipes' extra shape families and the free-form deformation."""
 
 import json
 from math import comb
@@ -176,3 +176,32 @@ def test_cli_refuses_bad_augmentation(tmp_path, args, words):
     done = run_scarp("data", "synth", "--category", "chair", "--n", "4", *args, "--out", str(tmp_path / "d"))
     assert done.returncode == 2 and words in done.stderr.decode()
     assert not (tmp_path / "d").exists()
+
+
+@pytest.mark.parametrize("name,family,low,high", [("can", "tall_can", 3.0, 5.5), ("mug", "tall_mug", 1.9, 2.8)])
+def test_the_third_recipe_reaches_taller_cans_and_mugs_than_the_base_one(name, family, low, high):
+    def height_over_radius(shape):
+        # The half-width across the mirror plane is the body's radius: a mug's handle lies in y = 0.
+        return np.ptp(shape.vertices[:, 2]) / np.abs(shape.vertices[:, 1]).max()
+
+    shapes = [make_shape(name, seed, families="wide3") for seed in range(40)]
+    tall = [height_over_radius(s) for s in shapes if s.params.get("family", "").endswith(family)]
+    base = [height_over_radius(s) for s in shapes if "family" not in s.params]
+    assert len(tall) >= 5 and len(base) >= 5
+    assert low - 0.05 < min(tall) and max(tall) < high + 0.1
+    assert max(base) < low + 0.05
+
+
+def test_sloped_bottles_taper_over_a_longer_shoulder_than_base_bottles():
+    def shoulder(generate, seed):
+        parts, params, _ = generate(np.random.default_rng(seed))
+        v = parts[0].vertices
+        r, z = np.hypot(v[:, 0], v[:, 1]), v[:, 2]
+        # From the top of the body (the last height still near full radius) to the first height above
+        # it that is as narrow as the neck.
+        body_top = z[r > 0.85 * r.max()].max()
+        return z[(z > body_top) & (r < 1.15 * params["neck"]) & (r > 0.5 * params["neck"])].min() - body_top
+
+    sloped = [shoulder(wide.sloped_bottle, s) for s in range(12)]
+    base = [shoulder(tabletop.bottle, s) for s in range(12)]
+    assert np.median(sloped) > 1.5 * np.median(base) and min(sloped) > 0.8

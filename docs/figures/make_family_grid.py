@@ -6,6 +6,7 @@ as points sampled on the canonical surface. Run from the repository root:
 
     python docs/figures/make_family_grid.py                    # families_<c>.png
     python docs/figures/make_family_grid.py --families wide2   # families2_<c>.png
+    python docs/figures/make_family_grid.py --families wide3   # families3_<c>.png
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ def main() -> None:
     parser.add_argument("--out", default="docs/figures")
     parser.add_argument("--families", choices=tuple(wide.RECIPES), default="wide")
     args = parser.parse_args()
-    prefix = "families" if args.families == "wide" else "families2"
+    prefix = "families" + args.families[len("wide"):]
     with tempfile.TemporaryDirectory() as temp:
         for name in wide.RECIPES[args.families]:
             panels, titles, seed = [], [], 0

@@ -54,8 +54,8 @@ class SceneConfig:
         n_full: truth points per object.
         split: the split of the generated shapes drawn (``test``; ``train`` for training data).
         families: the generators' recipe (:func:`~scarp.data.shapes.make_shape`): ``base``, or
-            ``wide`` / ``wide2`` to draw a share of the objects from the extra families (deep bowls,
-            ramekins, flat bottles, tins...).
+            ``wide`` / ``wide2`` / ``wide3`` to draw a share of the objects from the extra families
+            (deep bowls, ramekins, flat bottles, tins, tall cans...).
     """
 
     objects: tuple[int, int] = (2, 5)

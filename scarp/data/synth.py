@@ -46,7 +46,7 @@ class Recipe:
             canonical axes (:func:`stretch_factors`), 1 keeps the shapes as drawn.
         deform: shape augmentation; > 0 bends each view's shape by a smooth
             free-form deformation of that standard deviation (:mod:`scarp.data.deform`).
-        families: ``base``, ``wide`` or ``wide2`` (:func:`scarp.data.shapes.make_shape`).
+        families: ``base``, ``wide``, ``wide2`` or ``wide3`` (:func:`scarp.data.shapes.make_shape`).
     """
 
     category: str

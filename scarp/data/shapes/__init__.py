@@ -5,9 +5,9 @@ space and normalises it to the canonical frame of the conventions: origin at
 the area-weighted centroid of the surface, unit max radius, +z up, +x front.
 The same seed always gives the same mesh. ``families="wide"`` draws half of
 the shapes from the families of :mod:`scarp.data.shapes.wide` instead (the
-other half are the base shapes of the same seeds); ``families="wide2"`` the
-same from the second set of families there. ``docs/data.md``
-describes each parameter space.
+other half are the base shapes of the same seeds); ``families="wide2"`` and
+``families="wide3"`` the same from the second and third sets of families
+there. ``docs/data.md`` describes each parameter space.
 """
 
 from __future__ import annotations
@@ -96,7 +96,7 @@ def make_shape(name: str, seed: int, *, families: str = "base") -> Shape:
     Args:
         name: category key (see :data:`CATEGORIES`).
         seed: shape seed; equal seeds give equal meshes.
-        families: ``base`` (the category's generator), ``wide`` or ``wide2`` (a
+        families: ``base`` (the category's generator), ``wide``, ``wide2`` or ``wide3`` (a
             share :data:`WIDE_SHARE` of the seeds from the extra families of
             that recipe; which ones is drawn from a stream of its own, so the
             others stay base shapes).

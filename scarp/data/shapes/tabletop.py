@@ -33,13 +33,15 @@ def bowl(rng: np.random.Generator, *, sections: int = 48):
     return parts, params, np.array([1 + flare, 0.0, height])
 
 
-def bottle(rng: np.random.Generator, *, sections: int = 48):
+def bottle(rng: np.random.Generator, *, shoulder: tuple[float, float] = (0.3, 1.3),
+           neck: tuple[float, float] = (0.18, 0.5), sections: int = 48):
+    """A bottle; ``shoulder`` and ``neck`` are the ranges of the shoulder's length and the neck's radius."""
     body = rng.uniform(1.2, 3.5)
     top_ratio = rng.uniform(0.75, 1.1)
     waist = rng.uniform(0.0, 0.12) if rng.random() < 0.35 else 0.0
-    shoulder = rng.uniform(0.3, 1.3)
+    shoulder = rng.uniform(*shoulder)
     shoulder_shape = rng.uniform(0.5, 2.5)
-    neck = rng.uniform(0.18, 0.5)
+    neck = rng.uniform(*neck)
     neck_height = rng.uniform(0.2, 1.4)
     cap = rng.random() < 0.6
     cap_radius = neck * rng.uniform(1.05, 1.35)
@@ -63,8 +65,9 @@ def bottle(rng: np.random.Generator, *, sections: int = 48):
     return [lathe(np.array(profile), sections=sections)], params, np.array([1.0, 0.0, body / 2])
 
 
-def can(rng: np.random.Generator, *, sections: int = 48):
-    height = rng.uniform(0.9, 3.0)
+def can(rng: np.random.Generator, *, height: tuple[float, float] = (0.9, 3.0), sections: int = 48):
+    """A can; ``height`` is the range of its height, in radii."""
+    height = rng.uniform(*height)
     soda = rng.random() < 0.5
     neck = rng.uniform(0.75, 0.9) if soda else 0.97
     neck_height = rng.uniform(0.08, 0.25) * height if soda else 0.03
@@ -81,10 +84,11 @@ def can(rng: np.random.Generator, *, sections: int = 48):
 
 
 def mug(rng: np.random.Generator, *, thickness: tuple[float, float] = (0.04, 0.1),
-        squareness: tuple[float, float] = (2.0, 5.0), sections: int = 48):
-    """A mug; ``thickness`` and ``squareness`` are the ranges of the handle's tube radius and of its
-    loop's superellipse exponent."""
-    height = rng.uniform(0.8, 1.9)
+        squareness: tuple[float, float] = (2.0, 5.0), height: tuple[float, float] = (0.8, 1.9),
+        sections: int = 48):
+    """A mug; ``thickness``, ``squareness`` and ``height`` are the ranges of the handle's tube radius,
+    of its loop's superellipse exponent and of the mug's height in rim radii."""
+    height = rng.uniform(*height)
     base = rng.uniform(0.7, 1.0)
     belly = rng.uniform(-0.08, 0.12)
     wall = rng.uniform(0.04, 0.1)

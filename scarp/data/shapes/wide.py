@@ -1,10 +1,12 @@
-"""Families of the ``wide`` and ``wide2`` recipes: real shapes that the base generators do not reach.
+"""Families of the ``wide``, ``wide2`` and ``wide3`` recipes: real shapes that the base generators do
+not reach.
 
 Each ``generate(rng)`` returns ``(parts, params, front)`` like the base
 generators (+z up, +x front, mirror plane y = 0). ``make_shape(...,
 families="wide")`` draws half of a category's shapes from :data:`FAMILIES`,
-``families="wide2"`` from :data:`FAMILIES2` (its categories without one are
-base shapes throughout).
+``families="wide2"`` from :data:`FAMILIES2` and ``families="wide3"`` from
+:data:`FAMILIES3` (a recipe's categories without one are base shapes
+throughout).
 """
 
 from __future__ import annotations
@@ -477,6 +479,23 @@ def liner(rng: np.random.Generator):
     return parts, params, np.array([0.5, 0.0, freeboard])
 
 
+def tall_can(rng: np.random.Generator, *, sections: int = 48):
+    """Beverage cans, standard to slim: the base can 3 to 5.5 radii tall (a 330 ml can is about 3.5,
+    a 500 ml or a slim one about 5)."""
+    return can(rng, height=(3.0, 5.5), sections=sections)
+
+
+def sloped_bottle(rng: np.random.Generator, *, sections: int = 48):
+    """Bottles whose shoulder slopes over 1.3 to 2.8 radii into a neck of 0.2 to 0.6: wine, juice and
+    cleaner bottles with a long taper."""
+    return bottle(rng, shoulder=(1.3, 2.8), neck=(0.2, 0.6), sections=sections)
+
+
+def tall_mug(rng: np.random.Generator):
+    """Tall mugs, 1.9 to 2.8 rim radii high: coffee, latte and travel mugs."""
+    return mug(rng, height=(1.9, 2.8))
+
+
 FAMILIES = {
     "bowl": (wide_bowl,),
     "bottle": (flat_bottle,),
@@ -497,5 +516,11 @@ FAMILIES2 = {
     "watercraft": (longship, liner),
 }
 
-RECIPES = {"wide": FAMILIES, "wide2": FAMILIES2}
+FAMILIES3 = {
+    "bottle": (sloped_bottle, faceted(sloped_bottle)),
+    "can": (tall_can, faceted(tall_can)),
+    "mug": (tall_mug,),
+}
+
+RECIPES = {"wide": FAMILIES, "wide2": FAMILIES2, "wide3": FAMILIES3}
 """The extra families of each recipe of ``make_shape(..., families=...)`` beyond ``base``."""
